@@ -1,0 +1,9 @@
+# aofield_bake: the AO field baker (cubemap renders through the GL backends).
+add_library(aofield_bake STATIC
+  bake_scene.cpp cone.cpp cubemap.cpp field_baker.cpp field_fixup.cpp naive_renderer.cpp progress.cpp
+  worker_pool.cpp)
+target_link_libraries(aofield_bake PUBLIC aofield_base aofield_gl Threads::Threads)
+
+add_executable(bake_tests cubemap_test.cpp field_fixup_test.cpp sphere_bake_test.cpp)
+target_link_libraries(bake_tests PRIVATE aofield_bake GTest::gtest_main)
+gtest_discover_tests(bake_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

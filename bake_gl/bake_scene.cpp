@@ -1,0 +1,197 @@
+#include "bake_gl/bake_scene.h"
+
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "bake_gl/progress.h"
+#include "base/error.h"
+#include "base/hash.h"
+
+namespace aof::bake {
+namespace {
+
+std::string fileStem(const std::string& name) {
+  std::string s;
+  for (char c : name) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
+  if (s.empty() || s[0] == '.') s = "_" + s;
+  return s;
+}
+
+std::string hashGeometry(const TriangleMesh& m) {
+  Sha256 h;
+  h.update(std::as_bytes(std::span(m.positions)));
+  h.update(std::as_bytes(std::span(m.indices)));
+  return h.hex();
+}
+
+glm::ivec3 defaultRes(const glm::dvec3& size) {
+  const double longest = std::max({size.x, size.y, size.z});
+  glm::ivec3 r;
+  for (int c = 0; c < 3; ++c)
+    r[c] = std::clamp(static_cast<int>(std::lround(kDefaultLongestRes * size[c] / longest)), 4, kDefaultLongestRes);
+  return r;
+}
+
+void checkRes(const glm::ivec3& res, const std::string& where) {
+  static const char* axes = "xyz";
+  for (int c = 0; c < 3; ++c)
+    if (res[c] < 1 || res[c] > kMaxFieldRes)
+      throw Error(where + ": res " + std::to_string(res[c]) + " on the " + axes[c] + " axis is out of range 1.." +
+                  std::to_string(kMaxFieldRes));
+}
+
+}  // namespace
+
+std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options) {
+  const std::string file = scene.displayName();
+  std::vector<int> selected;
+  if (!options.objects.empty()) {
+    for (const std::string& name : options.objects) {
+      const int n = scene.findNode(name);
+      if (n < 0) throw Error(file + ": no node named '" + name + "'");
+      if (std::find(selected.begin(), selected.end(), n) == selected.end()) selected.push_back(n);
+    }
+  } else {
+    for (size_t i = 0; i < scene.nodes().size(); ++i)
+      if (scene.nodes()[i].field && scene.nodes()[i].inScene) selected.push_back(static_cast<int>(i));
+  }
+  if (options.res) checkRes(*options.res, "--res");
+  if (options.cube && (*options.cube < kMinCube || *options.cube > kMaxCube))
+    throw Error("--cube " + std::to_string(*options.cube) + " is out of range " + std::to_string(kMinCube) + ".." +
+                std::to_string(kMaxCube));
+  if (options.padding && !(*options.padding >= 0.0)) throw Error("--padding must be a non-negative number");
+
+  std::vector<ObjectPlan> plans;
+  std::set<std::string> stems;
+  for (int n : selected) {
+    const Node& node = scene.nodes()[n];
+    const std::string where = file + ": node '" + node.name + "'";
+    ObjectPlan p;
+    p.node = n;
+    p.name = node.name;
+    p.geometry = scene.subtreeGeometry(n);
+    if (p.geometry.empty()) throw Error(where + " has no triangle geometry to bake");
+    const Box bounds = p.geometry.bounds();
+    const double extent = std::max({bounds.size().x, bounds.size().y, bounds.size().z});
+    if (!(extent > 0.0) || !std::isfinite(extent)) throw Error(where + ": its geometry has no extent");
+    const FieldSpec spec = node.field.value_or(FieldSpec{});
+    p.padding = options.padding ? *options.padding : spec.padding.value_or(0.25 * extent);
+    if (!(p.padding >= 0.0) || !std::isfinite(p.padding)) throw Error(where + ": padding must be a non-negative number");
+    p.box = bounds.expanded(p.padding);
+    p.res = options.res ? *options.res : spec.res.value_or(defaultRes(p.box.size()));
+    checkRes(p.res, where);
+    p.cube = options.cube.value_or(kDefaultCube);
+    p.stem = fileStem(node.name);
+    if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
+    stems.insert(p.stem);
+    p.geometryHash = hashGeometry(p.geometry);
+    plans.push_back(std::move(p));
+  }
+  return plans;
+}
+
+nlohmann::json bakeSettingsJson(const BakeOptions& o) {
+  return {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)}};
+}
+
+std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
+  Sha256 h;
+  h.update("aofield-bake-key v" + std::to_string(kFieldFormatVersion) + "\n");
+  h.update(p.geometryHash);
+  const nlohmann::json settings = {{"res", {p.res.x, p.res.y, p.res.z}},
+                                   {"box_min", {p.box.min.x, p.box.min.y, p.box.min.z}},
+                                   {"box_max", {p.box.max.x, p.box.max.y, p.box.max.z}},
+                                   {"cube", p.cube},
+                                   {"method", toString(o.method)},
+                                   {"boundary", toString(o.boundary)}};
+  h.update(settings.dump());
+  return h.hex();
+}
+
+ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& b, const BakeOptions& o,
+                               const std::filesystem::path& dir) {
+  const ObjectPlan& p = b.plan;
+  ManifestEntry e;
+  e.kind = "field";
+  e.node = p.name;
+  e.nodeIndex = p.node;
+  e.world = scene.nodes()[p.node].world;
+  const std::string exrName = p.stem + ".aofield.exr", runtimeName = p.stem + ".aofield";
+  writeFieldExr(b.result.field, dir / exrName);
+  writeRuntimeField(toRuntime(b.result.field), dir / runtimeName);
+  e.files = {{"exr", exrName}, {"runtime", runtimeName}};
+  e.sha256 = {{exrName, sha256File(dir / exrName)}, {runtimeName, sha256File(dir / runtimeName)}};
+  e.settings = {{"res", {p.res.x, p.res.y, p.res.z}},
+                {"padding", p.padding},
+                {"box_min", {p.box.min.x, p.box.min.y, p.box.min.z}},
+                {"box_max", {p.box.max.x, p.box.max.y, p.box.max.z}},
+                {"cube", p.cube},
+                {"boundary", toString(o.boundary)},
+                {"method", toString(o.method)},
+                {"shell_max_a", b.result.field.shellMaxA},
+                {"interior_voxels", b.result.interiorVoxels},
+                {"bake_key", bakeKey(p, o)}};
+  e.geometryHash = p.geometryHash;
+  e.triangles = p.geometry.triangleCount();
+  e.bakeSeconds = b.result.seconds;
+  return e;
+}
+
+nlohmann::json BakeSummary::toJson() const {
+  nlohmann::json objects = nlohmann::json::array();
+  for (const ManifestEntry& e : entries)
+    objects.push_back({{"node", e.node}, {"files", e.files}, {"triangles", e.triangles}, {"bake_seconds", e.bakeSeconds}});
+  return {{"objects", objects},
+          {"voxels", voxels},
+          {"seconds", seconds},
+          {"voxels_per_second", seconds > 0 ? voxels / seconds : 0.0},
+          {"gl", glDescription}};
+}
+
+BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<ObjectPlan> plans = planBake(scene, options);
+  BakeSummary summary;
+  if (plans.empty()) return summary;
+  size_t totalVoxels = 0;
+  for (const ObjectPlan& p : plans) totalVoxels += static_cast<size_t>(p.res.x) * p.res.y * p.res.z;
+
+  GlWorkerPool pool(options.backend, options.threads);
+  summary.glDescription = pool.description();
+  std::vector<BakedObject> baked;
+  {
+    ProgressBar bar(totalVoxels, options.progressBar);
+    for (ObjectPlan& p : plans) {
+      FieldBakeRequest req;
+      req.object = &p.geometry;
+      req.res = p.res;
+      req.box = p.box;
+      req.cube = p.cube;
+      req.boundary = options.boundary;
+      req.method = options.method;
+      FieldBakeResult r = bakeField(pool, req, [&](size_t n) { bar.add(n); });
+      baked.push_back({std::move(p), std::move(r)});
+    }
+  }
+
+  std::error_code ec;
+  std::filesystem::create_directories(options.outDir, ec);
+  if (ec) throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() + ")");
+  Manifest manifest;
+  manifest.toolVersion = toolVersion();
+  manifest.inputFile = scene.displayName();
+  manifest.inputHash = scene.contentHash();
+  manifest.settings = bakeSettingsJson(options);
+  manifest.settings["gl_context"] = summary.glDescription;
+  for (const BakedObject& b : baked) {
+    manifest.entries.push_back(writeBakedObject(scene, b, options, options.outDir));
+    summary.voxels += b.result.field.voxelCount();
+  }
+  manifest.write(options.outDir / "manifest.json");
+  summary.entries = manifest.entries;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace aof::bake

@@ -1,0 +1,78 @@
+// `aofield bake`: choose the scene's objects, resolve their settings, bake every field, and
+// write the files and manifest.json only once everything has succeeded.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "base/field.h"
+#include "base/manifest.h"
+#include "base/scene.h"
+#include "bake_gl/field_baker.h"
+#include "gl/context.h"
+
+namespace aof::bake {
+
+inline constexpr int kMinCube = 4;
+inline constexpr int kMaxCube = 1024;
+inline constexpr int kDefaultCube = 32;
+inline constexpr int kDefaultLongestRes = 16;
+
+struct BakeOptions {
+  std::filesystem::path outDir = "out";
+  std::vector<std::string> objects;  // --object; empty = the nodes with extras.aofield
+  std::optional<glm::ivec3> res;     // overrides extras
+  std::optional<int> cube;
+  std::optional<double> padding;
+  gl::Backend backend = gl::Backend::Auto;
+  int threads = 1;
+  Method method = Method::Naive;
+  Boundary boundary = Boundary::Fade;
+  bool progressBar = false;
+};
+
+struct ObjectPlan {
+  int node = -1;
+  std::string name;  // node name
+  std::string stem;  // file name stem: NAME.aofield, NAME.aofield.exr
+  TriangleMesh geometry;
+  glm::ivec3 res{0};
+  double padding = 0.0;
+  Box box;
+  int cube = kDefaultCube;
+  std::string geometryHash;  // object-space geometry
+};
+
+// Throws aof::Error (naming the scene file and node) for anything that cannot be baked.
+std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options);
+
+// The key that determines a bake's output: geometry, settings and format version.
+std::string bakeKey(const ObjectPlan& plan, const BakeOptions& options);
+
+struct BakedObject {
+  ObjectPlan plan;
+  FieldBakeResult result;
+};
+
+// Writes NAME.aofield.exr and NAME.aofield into `dir`; returns the manifest entry.
+ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& baked, const BakeOptions& options,
+                               const std::filesystem::path& dir);
+
+struct BakeSummary {
+  std::vector<ManifestEntry> entries;
+  size_t voxels = 0;
+  double seconds = 0.0;
+  std::string glDescription;
+  nlohmann::json toJson() const;
+};
+
+// The whole command; nothing is written unless every object bakes.
+BakeSummary bakeScene(const Scene& scene, const BakeOptions& options);
+
+nlohmann::json bakeSettingsJson(const BakeOptions& options);
+
+}  // namespace aof::bake

@@ -1,0 +1,503 @@
+#include "base/scene.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+#include <nlohmann/json.hpp>
+#include "base/tinygltf_config.h"
+
+#include "base/error.h"
+#include "base/hash.h"
+
+namespace aof {
+namespace {
+
+using nlohmann::json;
+
+class Loader {
+ public:
+  Loader(const tinygltf::Model& model, std::string file) : m_(model), file_(std::move(file)) {}
+
+  [[noreturn]] void fail(const std::string& what) const { throw Error(file_ + ": " + what); }
+
+  // Reads `count` elements of `components` values each from an accessor, as doubles.
+  std::vector<double> readAccessor(int index, int components, const std::string& role) const {
+    if (index < 0 || index >= static_cast<int>(m_.accessors.size()))
+      fail(role + " refers to accessor " + std::to_string(index) + ", which does not exist");
+    const tinygltf::Accessor& a = m_.accessors[index];
+    const std::string where = "accessor " + std::to_string(index) + " (" + role + ")";
+    const int type = tinygltf::GetNumComponentsInType(a.type);
+    if (type != components)
+      fail(where + " has " + std::to_string(type) + " components, expected " +
+           std::to_string(components));
+    const int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
+    if (csize <= 0) fail(where + " has an unknown component type " + std::to_string(a.componentType));
+    const size_t count = a.count;
+    if (count > (size_t{1} << 31)) fail(where + " has an implausible count " + std::to_string(count));
+    std::vector<double> out(count * components, 0.0);
+    const size_t elementSize = static_cast<size_t>(csize) * components;
+    if (a.bufferView >= 0) {
+      const unsigned char* base = viewBytes(a.bufferView, a.byteOffset, count, elementSize, where);
+      const tinygltf::BufferView& v = m_.bufferViews[a.bufferView];
+      const size_t stride = v.byteStride ? v.byteStride : elementSize;
+      for (size_t i = 0; i < count; ++i)
+        for (int c = 0; c < components; ++c)
+          out[i * components + c] =
+              component(base + i * stride + c * csize, a.componentType, a.normalized);
+    } else if (!a.sparse.isSparse) {
+      fail(where + " has no bufferView (compressed or missing data is not supported)");
+    }
+    if (a.sparse.isSparse) {
+      const size_t n = a.sparse.count;
+      if (n > count) fail(where + " has more sparse entries than elements");
+      const int isize = tinygltf::GetComponentSizeInBytes(a.sparse.indices.componentType);
+      if (isize <= 0) fail(where + " has a bad sparse index type");
+      const unsigned char* ib = viewBytes(a.sparse.indices.bufferView, a.sparse.indices.byteOffset,
+                                          n, isize, where + " sparse indices");
+      const unsigned char* vb = viewBytes(a.sparse.values.bufferView, a.sparse.values.byteOffset,
+                                          n, elementSize, where + " sparse values");
+      for (size_t k = 0; k < n; ++k) {
+        const double idx = component(ib + k * isize, a.sparse.indices.componentType, false);
+        if (!(idx >= 0 && idx < static_cast<double>(count)))
+          fail(where + " sparse index " + std::to_string(static_cast<long long>(idx)) +
+               " is out of range");
+        const size_t i = static_cast<size_t>(idx);
+        for (int c = 0; c < components; ++c)
+          out[i * components + c] =
+              component(vb + k * elementSize + c * csize, a.componentType, a.normalized);
+      }
+    }
+    return out;
+  }
+
+  std::vector<uint32_t> readIndices(int index, size_t vertexCount, const std::string& role) const {
+    const tinygltf::Accessor& a = m_.accessors.at(index);
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+      fail("accessor " + std::to_string(index) + " (" + role +
+           ") must hold unsigned integers");
+    std::vector<double> raw = readAccessor(index, 1, role);
+    std::vector<uint32_t> out(raw.size());
+    for (size_t i = 0; i < raw.size(); ++i) {
+      if (raw[i] >= static_cast<double>(vertexCount))
+        fail(role + ": index " + std::to_string(static_cast<unsigned long long>(raw[i])) +
+             " at position " + std::to_string(i) + " is out of range (" +
+             std::to_string(vertexCount) + " vertices)");
+      out[i] = static_cast<uint32_t>(raw[i]);
+    }
+    return out;
+  }
+
+ private:
+  const unsigned char* viewBytes(int viewIndex, size_t offset, size_t count, size_t elementSize,
+                                 const std::string& where) const {
+    if (viewIndex < 0 || viewIndex >= static_cast<int>(m_.bufferViews.size()))
+      fail(where + " refers to bufferView " + std::to_string(viewIndex) + ", which does not exist");
+    const tinygltf::BufferView& v = m_.bufferViews[viewIndex];
+    if (v.buffer < 0 || v.buffer >= static_cast<int>(m_.buffers.size()))
+      fail("bufferView " + std::to_string(viewIndex) + " refers to a missing buffer");
+    const std::vector<unsigned char>& data = m_.buffers[v.buffer].data;
+    const size_t stride = v.byteStride ? v.byteStride : elementSize;
+    if (v.byteStride && v.byteStride < elementSize)
+      fail("bufferView " + std::to_string(viewIndex) + " has a stride smaller than its elements");
+    const size_t needed = count == 0 ? 0 : offset + stride * (count - 1) + elementSize;
+    if (needed > v.byteLength || v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset)
+      fail(where + " reads past the end of bufferView " + std::to_string(viewIndex) + " or its buffer");
+    return data.data() + v.byteOffset + offset;
+  }
+
+  static double component(const unsigned char* p, int type, bool normalized) {
+    switch (type) {
+      case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+        float f;
+        std::memcpy(&f, p, 4);
+        return f;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        uint32_t v;
+        std::memcpy(&v, p, 4);
+        return normalized ? v / 4294967295.0 : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_INT: {
+        int32_t v;
+        std::memcpy(&v, p, 4);
+        return v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        uint16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? v / 65535.0 : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        int16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? std::max(v / 32767.0, -1.0) : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+        return normalized ? *p / 255.0 : *p;
+      case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        int8_t v = static_cast<int8_t>(*p);
+        return normalized ? std::max(v / 127.0, -1.0) : v;
+      }
+      case TINYGLTF_COMPONENT_TYPE_DOUBLE: {
+        double d;
+        std::memcpy(&d, p, 8);
+        return d;
+      }
+    }
+    return 0.0;
+  }
+
+  const tinygltf::Model& m_;
+  std::string file_;
+};
+
+bool finite(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
+}
+
+glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::string& label) {
+  if (n.matrix.size() == 16) {
+    glm::dmat4 m = glm::make_mat4(n.matrix.data());  // glTF stores column-major, as glm
+    if (!finite(m)) L.fail(label + " has a non-finite matrix");
+    return m;
+  }
+  if (!n.matrix.empty()) L.fail(label + " has a matrix with " + std::to_string(n.matrix.size()) + " values");
+  glm::dmat4 t(1.0), r(1.0), s(1.0);
+  if (!n.translation.empty()) {
+    if (n.translation.size() != 3) L.fail(label + " translation must have 3 values");
+    t = glm::translate(glm::dmat4(1.0), glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
+  }
+  if (!n.rotation.empty()) {
+    if (n.rotation.size() != 4) L.fail(label + " rotation must have 4 values");
+    glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
+    const double len = glm::length(q);
+    if (!(len > 1e-12) || !std::isfinite(len)) L.fail(label + " has a zero or non-finite rotation quaternion");
+    r = glm::mat4_cast(q / len);
+  }
+  if (!n.scale.empty()) {
+    if (n.scale.size() != 3) L.fail(label + " scale must have 3 values");
+    s = glm::scale(glm::dmat4(1.0), glm::dvec3(n.scale[0], n.scale[1], n.scale[2]));
+  }
+  glm::dmat4 m = t * r * s;
+  if (!finite(m)) L.fail(label + " has a non-finite transform");
+  return m;
+}
+
+// extras.aofield may arrive as an object or, from some exporters, as a JSON string.
+std::optional<json> extrasEntry(const json& extras, const char* key) {
+  if (!extras.is_object() || !extras.contains(key)) return std::nullopt;
+  json v = extras[key];
+  if (v.is_string()) {
+    json parsed = json::parse(v.get<std::string>(), nullptr, false);
+    if (!parsed.is_discarded()) v = parsed;
+  }
+  if (v.is_boolean() || v.is_null()) return v.get<bool>() ? std::optional<json>(json::object()) : std::nullopt;
+  return v;
+}
+
+template <int N>
+std::optional<glm::vec<N, int>> intVector(const json& o, const char* key, const std::string& where,
+                                          const Loader& L) {
+  if (!o.contains(key)) return std::nullopt;
+  const json& v = o[key];
+  if (!v.is_array() || v.size() != N)
+    L.fail(where + "." + key + " must be an array of " + std::to_string(N) + " integers");
+  glm::vec<N, int> out;
+  for (int i = 0; i < N; ++i) {
+    if (!v[i].is_number()) L.fail(where + "." + key + " must be an array of " + std::to_string(N) + " integers");
+    const double d = v[i].get<double>();
+    if (d != std::floor(d) || std::abs(d) > 1e6) L.fail(where + "." + key + " must hold integers");
+    out[i] = static_cast<int>(d);
+  }
+  return out;
+}
+
+std::optional<double> number(const json& o, const char* key, const std::string& where, const Loader& L) {
+  if (!o.contains(key)) return std::nullopt;
+  if (!o[key].is_number() || !std::isfinite(o[key].get<double>()))
+    L.fail(where + "." + key + " must be a finite number");
+  return o[key].get<double>();
+}
+
+std::string readFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path.string() + ": cannot open file (" + std::strerror(errno) + ")");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw Error(path.string() + ": read error");
+  return bytes;
+}
+
+}  // namespace
+
+Scene Scene::load(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(path.string() + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) throw Error(path.string() + ": is a directory, not a glTF file");
+  const std::string bytes = readFile(path);
+  return loadFromMemory(std::as_bytes(std::span(bytes.data(), bytes.size())), path.string(),
+                        path.parent_path());
+}
+
+Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string& displayName,
+                            const std::filesystem::path& baseDir) {
+  if (bytes.size() > std::numeric_limits<unsigned int>::max())
+    throw Error(displayName + ": file too large");
+  tinygltf::TinyGLTF gltf;
+  gltf.SetStoreOriginalJSONForExtrasAndExtensions(true);
+  gltf.SetImageLoader(
+      [](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*,
+         int, void*) { return true; },
+      nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  const bool isGlb = bytes.size() >= 4 && std::memcmp(data, "glTF", 4) == 0;
+  bool ok;
+  const std::string base = baseDir.empty() ? std::string(".") : baseDir.string();
+  if (isGlb) {
+    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(bytes.size()), base);
+  } else {
+    ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
+                                  static_cast<unsigned>(bytes.size()), base);
+  }
+  if (!ok) {
+    std::string first = err.substr(0, err.find('\n'));
+    if (first.empty()) first = "not a valid glTF 2.0 file";
+    throw Error(displayName + ": malformed " + (isGlb ? "GLB" : "glTF") + ": " + first);
+  }
+  Loader L(model, displayName);
+  if (model.asset.version.rfind("2.", 0) != 0) L.fail("asset.version is '" + model.asset.version + "', not 2.x");
+  for (const std::string& ext : model.extensionsRequired) {
+    if (ext != "KHR_materials_unlit" && ext != "KHR_texture_transform" && ext != "KHR_materials_emissive_strength")
+      L.fail("requires the unsupported extension " + ext);
+  }
+
+  Scene scene;
+  scene.displayName_ = displayName;
+  {
+    Sha256 h;
+    h.update(bytes);
+    for (const tinygltf::Buffer& b : model.buffers)
+      h.update(std::as_bytes(std::span(b.data.data(), b.data.size())));
+    scene.contentHash_ = h.hex();
+  }
+
+  // Meshes: every triangle primitive merged, validated.
+  for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
+    const tinygltf::Mesh& gm = model.meshes[mi];
+    Mesh mesh;
+    mesh.name = gm.name.empty() ? "mesh" + std::to_string(mi) : gm.name;
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+      const tinygltf::Primitive& p = gm.primitives[pi];
+      const int mode = p.mode < 0 ? TINYGLTF_MODE_TRIANGLES : p.mode;
+      if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+          mode != TINYGLTF_MODE_TRIANGLE_FAN)
+        continue;  // points and lines cast no occlusion
+      const std::string role = "mesh '" + mesh.name + "' primitive " + std::to_string(pi);
+      auto pos = p.attributes.find("POSITION");
+      if (pos == p.attributes.end()) L.fail(role + " has no POSITION attribute");
+      std::vector<double> xyz = L.readAccessor(pos->second, 3, role + " POSITION");
+      const size_t n = xyz.size() / 3;
+      for (size_t i = 0; i < xyz.size(); ++i)
+        if (!std::isfinite(xyz[i]) || std::abs(xyz[i]) > 1e30)
+          L.fail(role + " POSITION holds a non-finite value at vertex " + std::to_string(i / 3));
+      TriangleMesh part;
+      part.positions.resize(n);
+      for (size_t i = 0; i < n; ++i) part.positions[i] = glm::vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+      auto nrm = p.attributes.find("NORMAL");
+      if (nrm != p.attributes.end()) {
+        std::vector<double> nn = L.readAccessor(nrm->second, 3, role + " NORMAL");
+        if (nn.size() == xyz.size()) {
+          part.normals.resize(n);
+          for (size_t i = 0; i < n; ++i) {
+            glm::dvec3 v(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]);
+            const double len = glm::length(v);
+            part.normals[i] = (std::isfinite(len) && len > 1e-20) ? glm::vec3(v / len) : glm::vec3(0);
+          }
+        }
+      }
+      std::vector<uint32_t> order;
+      if (p.indices >= 0) {
+        order = L.readIndices(p.indices, n, role + " indices");
+      } else {
+        order.resize(n);
+        for (size_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
+      }
+      if (mode == TINYGLTF_MODE_TRIANGLES) {
+        order.resize(order.size() / 3 * 3);
+        part.indices = std::move(order);
+      } else {
+        for (size_t i = 2; i < order.size(); ++i) {
+          if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+            if (i % 2 == 0) part.indices.insert(part.indices.end(), {order[i - 2], order[i - 1], order[i]});
+            else part.indices.insert(part.indices.end(), {order[i - 1], order[i - 2], order[i]});
+          } else {
+            part.indices.insert(part.indices.end(), {order[0], order[i - 1], order[i]});
+          }
+        }
+      }
+      mesh.geometry.append(part, glm::dmat4(1.0));
+    }
+    scene.meshes_.push_back(std::move(mesh));
+  }
+
+  // Nodes, the tree, names made unique.
+  const size_t nodeCount = model.nodes.size();
+  scene.nodes_.resize(nodeCount);
+  std::map<std::string, int> seen;
+  for (size_t i = 0; i < nodeCount; ++i) {
+    const tinygltf::Node& gn = model.nodes[i];
+    Node& node = scene.nodes_[i];
+    std::string name = gn.name.empty() ? "node" + std::to_string(i) : gn.name;
+    if (seen.count(name)) name += "_" + std::to_string(i);
+    seen[name] = static_cast<int>(i);
+    node.name = name;
+    const std::string label = "node " + std::to_string(i) + " '" + node.name + "'";
+    node.local = localTransform(gn, L, label);
+    if (gn.mesh >= static_cast<int>(model.meshes.size())) L.fail(label + " refers to a missing mesh");
+    node.mesh = gn.mesh;
+    if (gn.camera >= static_cast<int>(model.cameras.size())) L.fail(label + " refers to a missing camera");
+    node.camera = gn.camera;
+    for (int c : gn.children) {
+      if (c < 0 || c >= static_cast<int>(nodeCount)) L.fail(label + " has a missing child " + std::to_string(c));
+      if (scene.nodes_[c].parent != -1 || c == static_cast<int>(i))
+        L.fail(label + ": node " + std::to_string(c) + " has more than one parent (the node graph must be a tree)");
+      scene.nodes_[c].parent = static_cast<int>(i);
+      node.children.push_back(c);
+    }
+    if (!gn.extras_json_string.empty()) {
+      json extras = json::parse(gn.extras_json_string, nullptr, false);
+      const std::string where = label + " extras";
+      if (auto f = extrasEntry(extras, "aofield")) {
+        if (!f->is_object()) L.fail(where + ".aofield must be an object");
+        FieldSpec spec;
+        spec.res = intVector<3>(*f, "res", where + ".aofield", L);
+        spec.padding = number(*f, "padding", where + ".aofield", L);
+        node.field = spec;
+      }
+      if (auto d = extrasEntry(extras, "aodecal")) {
+        if (!d->is_object()) L.fail(where + ".aodecal must be an object");
+        DecalSpec spec;
+        spec.res = intVector<2>(*d, "res", where + ".aodecal", L);
+        spec.height = number(*d, "height", where + ".aodecal", L);
+        if (d->contains("plane")) {
+          const json& pl = (*d)["plane"];
+          if (pl.is_string()) {
+            if (pl.get<std::string>() != "auto") L.fail(where + ".aodecal.plane must be \"auto\" or [nx, ny, nz, d]");
+          } else if (pl.is_array() && pl.size() == 4) {
+            glm::dvec4 v;
+            for (int k = 0; k < 4; ++k) {
+              if (!pl[k].is_number()) L.fail(where + ".aodecal.plane must hold 4 numbers");
+              v[k] = pl[k].get<double>();
+            }
+            spec.plane = v;
+          } else {
+            L.fail(where + ".aodecal.plane must be \"auto\" or [nx, ny, nz, d]");
+          }
+        }
+        node.decal = spec;
+      }
+    }
+  }
+
+  // The default scene's roots; world transforms by walking down (no cycles: the tree check
+  // above gives every node at most one parent, and a cycle would need a parentless root).
+  std::vector<int> roots;
+  if (!model.scenes.empty()) {
+    const int si = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
+                       ? model.defaultScene : 0;
+    roots = model.scenes[si].nodes;
+  } else {
+    for (size_t i = 0; i < nodeCount; ++i)
+      if (scene.nodes_[i].parent < 0) roots.push_back(static_cast<int>(i));
+  }
+  std::vector<char> visited(nodeCount, 0);
+  std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& parentWorld) {
+    if (visited[i]) L.fail("node " + std::to_string(i) + " is reached twice (a cycle or a shared node)");
+    visited[i] = 1;
+    Node& node = scene.nodes_[i];
+    node.inScene = true;
+    node.world = parentWorld * node.local;
+    for (int c : node.children) walk(c, node.world);
+  };
+  for (int r : roots) {
+    if (r < 0 || r >= static_cast<int>(nodeCount)) L.fail("the scene refers to a missing node " + std::to_string(r));
+    if (scene.nodes_[r].parent >= 0) L.fail("scene root node " + std::to_string(r) + " has a parent");
+    walk(r, glm::dmat4(1.0));
+  }
+
+  // Cameras: perspective ones, named after the first scene node that uses them.
+  for (size_t ci = 0; ci < model.cameras.size(); ++ci) {
+    const tinygltf::Camera& gc = model.cameras[ci];
+    CameraDef cam;
+    if (gc.type == "perspective") {
+      cam.yfov = gc.perspective.yfov;
+      if (gc.perspective.aspectRatio > 0) cam.aspect = gc.perspective.aspectRatio;
+      cam.znear = gc.perspective.znear;
+      if (gc.perspective.zfar > 0) cam.zfar = gc.perspective.zfar;
+      if (!(cam.yfov > 0 && cam.yfov < 3.14159)) L.fail("camera " + std::to_string(ci) + " has an invalid yfov");
+    }
+    for (size_t i = 0; i < nodeCount; ++i) {
+      if (scene.nodes_[i].camera == static_cast<int>(ci) && scene.nodes_[i].inScene) {
+        cam.node = static_cast<int>(i);
+        cam.name = scene.nodes_[i].name;
+        break;
+      }
+    }
+    if (cam.name.empty()) cam.name = gc.name.empty() ? "camera" + std::to_string(ci) : gc.name;
+    scene.cameras_.push_back(cam);
+  }
+  return scene;
+}
+
+int Scene::findNode(const std::string& name) const {
+  for (size_t i = 0; i < nodes_.size(); ++i)
+    if (nodes_[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+TriangleMesh Scene::subtreeGeometry(int root) const {
+  TriangleMesh out;
+  std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& toRoot) {
+    const Node& n = nodes_[i];
+    if (n.mesh >= 0) out.append(meshes_[n.mesh].geometry, toRoot);
+    for (int c : n.children) walk(c, toRoot * nodes_[c].local);
+  };
+  walk(root, glm::dmat4(1.0));
+  return out;
+}
+
+TriangleMesh Scene::worldGeometry(std::vector<int>* nodeOfTriangle) const {
+  TriangleMesh out;
+  if (nodeOfTriangle) nodeOfTriangle->clear();
+  for (size_t i = 0; i < nodes_.size(); ++i) {
+    const Node& n = nodes_[i];
+    if (!n.inScene || n.mesh < 0) continue;
+    out.append(meshes_[n.mesh].geometry, n.world);
+    if (nodeOfTriangle) nodeOfTriangle->resize(out.triangleCount(), static_cast<int>(i));
+  }
+  return out;
+}
+
+bool Scene::isInSubtree(int node, int ancestor) const {
+  for (int i = node; i >= 0; i = nodes_[i].parent)
+    if (i == ancestor) return true;
+  return false;
+}
+
+Box Scene::worldBounds() const { return worldGeometry().bounds(); }
+
+}  // namespace aof

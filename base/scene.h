@@ -1,0 +1,89 @@
+// A glTF 2.0 scene as the tools see it: the node tree with world transforms, triangle
+// meshes, cameras, and the nodes that ask for an AO field (extras.aofield) or decal
+// (extras.aodecal).  Loading validates everything the later stages rely on.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "base/triangle_mesh.h"
+
+namespace aof {
+
+struct FieldSpec {  // extras.aofield; unset members take the baker's defaults
+  std::optional<glm::ivec3> res;
+  std::optional<double> padding;
+};
+
+struct DecalSpec {  // extras.aodecal
+  std::optional<glm::ivec2> res;
+  std::optional<glm::dvec4> plane;  // (nx, ny, nz, d) with n.x + d = 0 on the plane; unset = auto
+  std::optional<double> height;
+};
+
+struct Node {
+  std::string name;  // unique within the scene (see Scene::load)
+  int parent = -1;
+  std::vector<int> children;
+  glm::dmat4 local{1.0};
+  glm::dmat4 world{1.0};
+  int mesh = -1;
+  int camera = -1;
+  bool inScene = false;  // reachable from the default scene
+  std::optional<FieldSpec> field;
+  std::optional<DecalSpec> decal;
+};
+
+struct Mesh {
+  std::string name;
+  TriangleMesh geometry;  // every TRIANGLES (or strip / fan) primitive, merged
+};
+
+struct CameraDef {
+  std::string name;  // the name of the first node that uses it
+  int node = -1;     // that node, or -1 when no node in the scene uses the camera
+  double yfov = 0.8;
+  std::optional<double> aspect;
+  double znear = 0.01;
+  std::optional<double> zfar;
+};
+
+class Scene {
+ public:
+  // Reads a .gltf or .glb file; throws aof::Error naming the file and the problem.
+  static Scene load(const std::filesystem::path& path);
+  // Reads a GLB (or glTF JSON) held in memory; external URIs resolve against baseDir.
+  static Scene loadFromMemory(std::span<const std::byte> bytes, const std::string& displayName,
+                              const std::filesystem::path& baseDir = {});
+
+  const std::string& displayName() const { return displayName_; }
+  const std::string& contentHash() const { return contentHash_; }  // SHA-256 of the file bytes
+  const std::vector<Node>& nodes() const { return nodes_; }
+  const std::vector<Mesh>& meshes() const { return meshes_; }
+  const std::vector<CameraDef>& cameras() const { return cameras_; }
+
+  int findNode(const std::string& name) const;  // -1 if absent
+  // The geometry of the node's subtree in the node's own space (its own transform left out).
+  TriangleMesh subtreeGeometry(int node) const;
+  // Every mesh instance of the default scene in world space; `nodeOfTriangle`, when given,
+  // receives the node index of each triangle.
+  TriangleMesh worldGeometry(std::vector<int>* nodeOfTriangle = nullptr) const;
+  // True when `node` is `ancestor` or lies below it.
+  bool isInSubtree(int node, int ancestor) const;
+  Box worldBounds() const;
+
+ private:
+  std::string displayName_;
+  std::string contentHash_;
+  std::vector<Node> nodes_;
+  std::vector<Mesh> meshes_;
+  std::vector<CameraDef> cameras_;
+};
+
+}  // namespace aof

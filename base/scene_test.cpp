@@ -1,0 +1,69 @@
+#include "base/scene.h"
+
+#include <gtest/gtest.h>
+
+#include "base/error.h"
+
+namespace aof {
+namespace {
+
+Scene fromJson(const std::string& json) {
+  return Scene::loadFromMemory(std::as_bytes(std::span(json.data(), json.size())), "test.gltf");
+}
+
+// One triangle, positions embedded as a data URI (3 vertices of 12 bytes, then 3 uint16 indices).
+std::string triangleGltf(const std::string& nodeExtras, const std::string& indices = "AAABAAIAAAA=") {
+  // positions (0,0,0) (1,0,0) (0,1,0) as float32 little endian, base64
+  const std::string pos = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+  return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],
+    "nodes":[{"name":"Parent","translation":[1,2,3],"children":[1]},{"name":"Tri","mesh":0,"scale":[2,2,2])" +
+         nodeExtras + R"(}],
+    "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],
+    "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+                 {"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}],
+    "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":8}],
+    "buffers":[{"byteLength":44,"uri":"data:application/octet-stream;base64,)" +
+         pos + indices + R"("}]})";
+}
+
+TEST(Scene, LoadsTreeTransformsAndExtras) {
+  const Scene s = fromJson(triangleGltf(R"(,"extras":{"aofield":{"res":[8,4,2],"padding":0.5}})"));
+  ASSERT_EQ(s.nodes().size(), 2u);
+  const Node& tri = s.nodes()[1];
+  EXPECT_EQ(tri.name, "Tri");
+  EXPECT_EQ(tri.parent, 0);
+  ASSERT_TRUE(tri.field);
+  EXPECT_EQ(*tri.field->res, glm::ivec3(8, 4, 2));
+  EXPECT_DOUBLE_EQ(*tri.field->padding, 0.5);
+  EXPECT_EQ(glm::dvec3(tri.world[3]), glm::dvec3(1, 2, 3));
+  const TriangleMesh world = s.worldGeometry();
+  ASSERT_EQ(world.triangleCount(), 1u);
+  EXPECT_EQ(world.positions[world.indices[1]], glm::vec3(3, 2, 3));
+  // The subtree geometry is in the node's own space: its scale is left out.
+  const TriangleMesh local = s.subtreeGeometry(1);
+  EXPECT_EQ(local.positions[local.indices[1]], glm::vec3(1, 0, 0));
+}
+
+TEST(Scene, ExtrasAsJsonString) {
+  const Scene s = fromJson(triangleGltf(R"(,"extras":{"aofield":"{\"res\":[4,4,4]}"})"));
+  ASSERT_TRUE(s.nodes()[1].field);
+  EXPECT_EQ(*s.nodes()[1].field->res, glm::ivec3(4));
+}
+
+TEST(Scene, RejectsIndexOutOfRange) {
+  // indices 0, 1, 7 (7 >= 3 vertices)
+  EXPECT_THROW(fromJson(triangleGltf("", "AAABAAcAAAA=")), Error);
+}
+
+TEST(Scene, RejectsMalformedJson) {
+  EXPECT_THROW(fromJson("{\"asset\": "), Error);
+  EXPECT_THROW(fromJson("not json at all"), Error);
+}
+
+TEST(Scene, RejectsBadExtras) {
+  EXPECT_THROW(fromJson(triangleGltf(R"(,"extras":{"aofield":{"res":[8,4]}})")), Error);
+  EXPECT_THROW(fromJson(triangleGltf(R"(,"extras":{"aofield":{"res":[8,4,"x"]}})")), Error);
+}
+
+}  // namespace
+}  // namespace aof

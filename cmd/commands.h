@@ -1,0 +1,15 @@
+// The aofield subcommands: each registers its options on the CLI11 app and returns the
+// action to run when it is chosen.
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace aof::cmd {
+
+using Action = std::function<int()>;
+
+Action addBakeCommand(CLI::App& app);
+
+}  // namespace aof::cmd
