@@ -345,7 +345,6 @@ def fillet_polygon(corners, seg):
         if r <= 0:
             out.append((x, y))
             continue
-        p = (x, y)
         a, c = corners[k - 1][:2], corners[(k + 1) % n][:2]
         d1 = norm2(a[0] - x, a[1] - y)
         d2 = norm2(c[0] - x, c[1] - y)
@@ -568,7 +567,10 @@ def lathe(profile, seg, closed=False, sweep=None, smooth_deg=35.0):
             nrm = (sign * s, 0.0, sign * c)
             ids = [m.vertex((r * c, y, -r * s), nrm) for r, y in poly]
             for i0, i1, i2 in tris:
-                m.tri(ids[i0], ids[i1], ids[i2]) if sign > 0 else m.tri(ids[i0], ids[i2], ids[i1])
+                if sign > 0:
+                    m.tri(ids[i0], ids[i1], ids[i2])
+                else:
+                    m.tri(ids[i0], ids[i2], ids[i1])
     return m
 
 
@@ -829,7 +831,7 @@ def build_box_plane():
 
 SIDEWALK_Y = 0.15
 WALL_Z = -3.0
-STREET_X = (-20.0, 20.0)
+STREET_X = (-25.0, 25.0)
 
 
 def facade_mesh():
@@ -838,10 +840,10 @@ def facade_mesh():
     x0, x1, top = STREET_X[0], STREET_X[1], 8.0
     back_z, mid_z, front_z = WALL_Z - 0.5, WALL_Z - 0.2, WALL_Z
     doors = [(1.15, 2.15), (-7.4, -6.4)]
-    shop = [(-4.6, -0.4), (3.8, 7.4), (-12.5, -9.5), (9.5, 12.5)]
+    shop = [(-4.6, -0.4), (3.8, 7.4), (-12.5, -9.5), (9.5, 12.5), (-19.5, -16.5), (16.5, 19.5)]
     openings = [(a, b, SIDEWALK_Y, 2.35, "door") for a, b in doors]
     openings += [(a, b, 0.75, 2.55, "shop") for a, b in shop]
-    for xc in (-15.0, -12.0, -9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0, 12.0, 15.0):
+    for xc in (-21.0, -18.0, -15.0, -12.0, -9.0, -6.0, -3.0, 0.0, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0):
         for ya, yb in ((3.4, 4.9), (5.8, 7.3)):
             openings.append((xc - 0.6, xc + 0.6, ya, yb, "window"))
     m = Mesh()
@@ -980,15 +982,18 @@ def pot_mesh():
 def foliage(seed, balls=20, leaves=40):
     """A bush: a stem, overlapping spheres and flattened-ellipsoid leaves around (0, 0.68, 0)."""
     rng = Rng(seed)
-    c = (0.0, 0.68, 0.0)
-    m = merged((capsule(0.02, 0.4, 12, 3), translate(0.0, 0.36, 0.0)),
+    c = (0.0, 0.64, 0.0)
+    m = merged((capsule(0.02, 0.35, 12, 3), translate(0.0, 0.36, 0.0)),
                (sphere(0.2, 20, 10), translate(*c)))
+    for i in range(6):                               # a low ring that fills the pot's rim
+        a = 2 * math.pi * (i + rng.uniform(-0.2, 0.2)) / 6
+        m.add(sphere(rng.uniform(0.11, 0.13), 20, 10), translate(0.17 * math.cos(a), 0.5, 0.17 * math.sin(a)))
     for _ in range(balls):
-        phi, u = rng.uniform(0, 2 * math.pi), rng.uniform(-0.3, 1.0)
+        phi, u = rng.uniform(0, 2 * math.pi), rng.uniform(-0.45, 1.0)
         d = (math.sqrt(1 - u * u) * math.cos(phi), u, math.sqrt(1 - u * u) * math.sin(phi))
         m.add(sphere(rng.uniform(0.1, 0.16), 20, 10), translate(*add(c, mul(d, rng.uniform(0.12, 0.2)))))
     for _ in range(leaves):
-        phi, u = rng.uniform(0, 2 * math.pi), rng.uniform(-0.2, 0.95)
+        phi, u = rng.uniform(0, 2 * math.pi), rng.uniform(-0.35, 0.95)
         d = (math.sqrt(1 - u * u) * math.cos(phi), u, math.sqrt(1 - u * u) * math.sin(phi))
         ex = normalize(add(d, (0.0, 0.25, 0.0)))       # leaves point outward and a little up
         side = cross(ex, (0.0, 1.0, 0.0))
@@ -996,7 +1001,7 @@ def foliage(seed, balls=20, leaves=40):
         ey = cross(ez, ex)
         twist = rng.uniform(-0.6, 0.6)
         ey, ez = add(mul(ey, math.cos(twist)), mul(ez, math.sin(twist))), add(mul(ez, math.cos(twist)), mul(ey, -math.sin(twist)))
-        m.add(ellipsoid_between(add(c, mul(d, 0.29)), (ex, ey, ez), (0.085, 0.012, 0.036)))
+        m.add(ellipsoid_between(add(c, mul(d, 0.28)), (ex, ey, ez), (0.085, 0.011, 0.042)))
     return m
 
 
@@ -1029,6 +1034,7 @@ def build_lamp_post(doc):
                   (0.105, 0.44), (0.1, 0.5), (0.085, 0.52), (0.075, 0.6), (0.0, 0.6)], 48)
     elbow_frame = basis((-1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, -1.0, 0.0), (0.3, 4.15, 0.0))
     pole = merged((cylinder(0.055, 3.65, 32), translate(0.0, 0.55, 0.0)),
+                  (frustum(0.085, 0.058, 0.14, 32), translate(0.0, 0.58, 0.0)),     # collar on the base
                   (sphere(0.07, 24, 12), translate(0.0, 4.22, 0.0)),
                   (torus(0.3, 0.035, 32, 16, sweep=math.pi / 2), elbow_frame),
                   (cylinder(0.035, 0.9, 24), compose(translate(0.28, 4.45, 0.0), Y_TO_X)))
@@ -1094,7 +1100,7 @@ def drain_grate_mesh():
 
 def build_street():
     doc = Document()
-    ground = [doc.node("Road", quad_ground(25.0)),
+    ground = [doc.node("Road", quad_ground(30.0)),
               doc.node("Sidewalk", box_between((STREET_X[0], 0.0, WALL_Z), (STREET_X[1], SIDEWALK_Y, -0.15))),
               doc.node("Curb", curb_mesh()),
               doc.node("Facade", facade_mesh())]
@@ -1120,7 +1126,7 @@ def build_street():
     place(build_trash_can(doc), 3.2, SIDEWALK_Y, zmin=WALL_Z + 0.1)
     place(build_bench(doc), -1.5, SIDEWALK_Y, zmin=WALL_Z + 0.3)          # 0.3 m from the wall
     place(build_plant(doc, "PottedPlant1", 1), -2.92, SIDEWALK_Y, zmin=WALL_Z + 0.08)
-    place(build_plant(doc, "PottedPlant2", 2, rotation=quat_y(math.radians(35.0)), scale_=(1.15, 0.92, 0.95)),
+    place(build_plant(doc, "PottedPlant2", 2, rotation=quat_y(math.radians(35.0)), scale_=(1.15, 1.0, 0.9)),
           -0.04, SIDEWALK_Y, zmin=WALL_Z + 0.08)
     place(doc.node("FireHydrant", fire_hydrant_mesh(), extras=aofield((8, 12, 8), 0.3)), -6.5, SIDEWALK_Y, -0.55)
 
@@ -1131,7 +1137,7 @@ def build_street():
 
     lens = dict(znear=0.05, zfar=300.0)
     doc.camera("StreetView", (-9.0, 1.6, 4.5), (2.5, 0.6, -1.6), yfov=math.radians(55.0), **lens)
-    doc.camera("Overview", (1.5, 7.5, 8.0), (1.5, 0.3, -1.2), yfov=math.radians(60.0), **lens)
+    doc.camera("Overview", (2.6, 7.5, 10.0), (2.6, 0.2, -1.0), yfov=math.radians(60.0), **lens)
     doc.camera("BenchCloseup", (0.6, 1.25, -0.3), (-1.6, 0.5, -2.4), yfov=math.radians(50.0), **lens)
     return doc
 
@@ -1457,7 +1463,7 @@ def validate_street(doc, nodes, by_name, world, aabb, tri_count, report):
         lo, hi = boxes[n]
         need(abs(lo[1] - support) < 2e-3, "street: %s rests at y=%.4f, want %.2f" % (n, lo[1], support))
         for o in boxes:
-            if o == n or (o in DECALS and n in DECALS and False):
+            if o == n:
                 continue
             olo, ohi = boxes[o]
             overlap = all(lo[k] < ohi[k] - 1e-4 and olo[k] < hi[k] - 1e-4 for k in range(3))
@@ -1479,6 +1485,10 @@ def validate_street(doc, nodes, by_name, world, aabb, tri_count, report):
             if n in FIELDED:
                 need(depth > cam["perspective"]["znear"] and abs(x) < 1 and abs(y) < 1,
                      "street: %s centre outside %s (ndc %.2f, %.2f)" % (n, cname, x, y))
+            if n in FIELDED and cname == "Overview":     # the overview shows every prop whole
+                for corner in ((a, b, c) for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])):
+                    cx, cy, cd = project(world[ci], cam, corner)
+                    need(cd > 0 and abs(cx) < 1 and abs(cy) < 1, "street: %s not wholly inside Overview" % n)
         report["views"][cname] = view
     need(nodes[by_name["StreetView"]].get("camera") == 0, "street: camera 0 must be StreetView")
 

@@ -1,1 +1,10 @@
-# CLI-level tests are added here.
+# Tests that drive the aofield executable end to end.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+function(aofield_cli_test name script)
+  add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} -m unittest -v ${script}
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "AOFIELD=$<TARGET_FILE:aofield>;AOFIELD_SOURCE_DIR=${PROJECT_SOURCE_DIR};AOFIELD_SHARED_DIR=${AOFIELD_SHARED_DIR}"
+    TIMEOUT 900)
+endfunction()
+aofield_cli_test(cli_bake test_bake_cli)

@@ -1,0 +1,205 @@
+#include "base/gbuffer.h"
+
+#include <ImfChannelList.h>
+#include <ImfDoubleAttribute.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfIntAttribute.h>
+#include <ImfMatrixAttribute.h>
+#include <ImfOutputFile.h>
+#include <ImfStandardAttributes.h>
+#include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <stb/stb_image_write.h>
+
+#include "base/atomic_file.h"
+#include "base/error.h"
+
+namespace aof {
+namespace {
+
+Imath::M44d toImath(const glm::dmat4& m) {
+  // Imath is row-vector (p * M); glm is column-vector (M * p): the same numbers, transposed.
+  Imath::M44d r;
+  for (int c = 0; c < 4; ++c)
+    for (int row = 0; row < 4; ++row) r[c][row] = m[c][row];
+  return r;
+}
+glm::dmat4 fromImath(const Imath::M44d& r) {
+  glm::dmat4 m;
+  for (int c = 0; c < 4; ++c)
+    for (int row = 0; row < 4; ++row) m[c][row] = r[c][row];
+  return m;
+}
+
+Imf::Slice floatSlice(float* data, int width, const Imath::Box2i& dw) {
+  char* base = reinterpret_cast<char*>(data) -
+               (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
+  return Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width);
+}
+
+void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::FrameBuffer& fb, int height) {
+  AtomicFile out(path);
+  try {
+    Imf::OutputFile file(out.temporaryPath().c_str(), header, 1);
+    file.setFrameBuffer(fb);
+    file.writePixels(height);
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": cannot write EXR: " + e.what());
+  }
+  out.commit();
+}
+
+}  // namespace
+
+void GBuffer::write(const std::filesystem::path& path) const {
+  const int w = width(), h = height();
+  Imf::Header header(w, h);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+  for (const char* c : {"N.X", "N.Y", "N.Z"}) header.channels().insert(c, Imf::Channel(Imf::FLOAT));
+  header.channels().insert("objectId", Imf::Channel(Imf::UINT));
+  const glm::dmat4 worldToCam = camera.worldToCamera();
+  Imf::addWorldToCamera(header, Imath::M44f(toImath(worldToCam)));
+  Imf::addWorldToNDC(header, Imath::M44f(toImath(camera.projection(0.01, 1000.0) * worldToCam)));
+  header.insert("aofield.gbufferVersion", Imf::IntAttribute(kGBufferVersion));
+  header.insert("aofield.cameraToWorld", Imf::M44dAttribute(toImath(camera.cameraToWorld)));
+  header.insert("aofield.yfov", Imf::DoubleAttribute(camera.yfov));
+  header.insert("aofield.size", Imf::V2iAttribute(Imath::V2i(w, h)));
+  header.insert("aofield.sceneSha256", Imf::StringAttribute(sceneHash));
+  header.insert("aofield.depth", Imf::StringAttribute("view depth along -Z; +inf on background"));
+
+  std::vector<float> n[3];
+  for (int c = 0; c < 3; ++c) {
+    n[c].resize(pixels());
+    for (size_t i = 0; i < pixels(); ++i) n[c][i] = normal[i][c];
+  }
+  std::vector<float> z = depth;
+  std::vector<uint32_t> id = objectId;
+  Imf::FrameBuffer fb;
+  const Imath::Box2i dw = header.dataWindow();
+  fb.insert("Z", floatSlice(z.data(), w, dw));
+  fb.insert("N.X", floatSlice(n[0].data(), w, dw));
+  fb.insert("N.Y", floatSlice(n[1].data(), w, dw));
+  fb.insert("N.Z", floatSlice(n[2].data(), w, dw));
+  fb.insert("objectId", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(id.data()), 4, 4 * static_cast<size_t>(w)));
+  writeImage(path, header, fb, h);
+}
+
+GBuffer GBuffer::read(const std::filesystem::path& path) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& h = file.header();
+    for (const char* a : {"aofield.gbufferVersion", "aofield.cameraToWorld", "aofield.yfov", "aofield.size"})
+      if (h.find(a) == h.end())
+        throw Error(path.string() + ": not an aofield G-buffer (its header has no " + std::string(a) + ")");
+    if (h.typedAttribute<Imf::IntAttribute>("aofield.gbufferVersion").value() != kGBufferVersion)
+      throw Error(path.string() + ": unsupported G-buffer version");
+    const Imath::Box2i dw = h.dataWindow();
+    const int w = dw.max.x - dw.min.x + 1, ht = dw.max.y - dw.min.y + 1;
+    const Imath::V2i size = h.typedAttribute<Imf::V2iAttribute>("aofield.size").value();
+    if (size.x != w || size.y != ht)
+      throw Error(path.string() + ": the image is " + std::to_string(w) + "x" + std::to_string(ht) +
+                  " but its header says " + std::to_string(size.x) + "x" + std::to_string(size.y));
+    for (const char* c : {"Z", "N.X", "N.Y", "N.Z", "objectId"})
+      if (!h.channels().findChannel(c)) throw Error(path.string() + ": G-buffer has no channel " + std::string(c));
+    GBuffer g;
+    g.camera.width = w;
+    g.camera.height = ht;
+    g.camera.cameraToWorld = fromImath(h.typedAttribute<Imf::M44dAttribute>("aofield.cameraToWorld").value());
+    g.camera.yfov = h.typedAttribute<Imf::DoubleAttribute>("aofield.yfov").value();
+    if (!(g.camera.yfov > 0 && g.camera.yfov < 3.14159)) throw Error(path.string() + ": bad field of view in header");
+    if (const auto* s = h.findTypedAttribute<Imf::StringAttribute>("aofield.sceneSha256")) g.sceneHash = s->value();
+    const size_t n = static_cast<size_t>(w) * ht;
+    g.depth.assign(n, 0.0f);
+    std::vector<float> nc[3];
+    for (auto& c : nc) c.assign(n, 0.0f);
+    g.objectId.assign(n, kBackground);
+    Imf::FrameBuffer fb;
+    fb.insert("Z", floatSlice(g.depth.data(), w, dw));
+    fb.insert("N.X", floatSlice(nc[0].data(), w, dw));
+    fb.insert("N.Y", floatSlice(nc[1].data(), w, dw));
+    fb.insert("N.Z", floatSlice(nc[2].data(), w, dw));
+    char* idBase = reinterpret_cast<char*>(g.objectId.data()) -
+                   (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * w) * 4;
+    fb.insert("objectId", Imf::Slice(Imf::UINT, idBase, 4, 4 * static_cast<size_t>(w)));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    g.normal.resize(n);
+    for (size_t i = 0; i < n; ++i) g.normal[i] = {nc[0][i], nc[1][i], nc[2][i]};
+    return g;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": cannot read G-buffer EXR: " + e.what());
+  }
+}
+
+void AoImage::write(const std::filesystem::path& path) const {
+  Imf::Header header(width, height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  header.channels().insert("AO", Imf::Channel(Imf::FLOAT));
+  header.channels().insert("valid", Imf::Channel(Imf::FLOAT));
+  if (!stdErr.empty()) header.channels().insert("AOStdErr", Imf::Channel(Imf::FLOAT));
+  const Imath::Box2i dw = header.dataWindow();
+  std::vector<float> a = ao, v = valid, e = stdErr;
+  Imf::FrameBuffer fb;
+  fb.insert("AO", floatSlice(a.data(), width, dw));
+  fb.insert("valid", floatSlice(v.data(), width, dw));
+  if (!e.empty()) fb.insert("AOStdErr", floatSlice(e.data(), width, dw));
+  writeImage(path, header, fb, height);
+}
+
+void AoImage::writePng(const std::filesystem::path& path) const {
+  std::vector<unsigned char> grey(ao.size());
+  for (size_t i = 0; i < ao.size(); ++i) {
+    const float v = std::isfinite(ao[i]) ? std::clamp(ao[i], 0.0f, 1.0f) : 0.0f;
+    grey[i] = static_cast<unsigned char>(std::lround(v * 255.0f));
+  }
+  std::vector<std::byte> png;
+  auto append = [](void* context, void* data, int size) {
+    auto* out = static_cast<std::vector<std::byte>*>(context);
+    const auto* bytes = static_cast<const std::byte*>(data);
+    out->insert(out->end(), bytes, bytes + size);
+  };
+  if (!stbi_write_png_to_func(append, &png, width, height, 1, grey.data(), width))
+    throw Error(path.string() + ": cannot encode PNG");
+  writeFileAtomically(path, png);
+}
+
+AoImage AoImage::read(const std::filesystem::path& path) {
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imf::Header& h = file.header();
+    if (!h.channels().findChannel("AO")) throw Error(path.string() + ": has no channel AO");
+    const Imath::Box2i dw = h.dataWindow();
+    AoImage img;
+    img.width = dw.max.x - dw.min.x + 1;
+    img.height = dw.max.y - dw.min.y + 1;
+    const size_t n = static_cast<size_t>(img.width) * img.height;
+    img.ao.assign(n, std::numeric_limits<float>::quiet_NaN());
+    img.valid.assign(n, 1.0f);
+    Imf::FrameBuffer fb;
+    fb.insert("AO", floatSlice(img.ao.data(), img.width, dw));
+    if (h.channels().findChannel("valid")) fb.insert("valid", floatSlice(img.valid.data(), img.width, dw));
+    if (h.channels().findChannel("AOStdErr")) {
+      img.stdErr.assign(n, 0.0f);
+      fb.insert("AOStdErr", floatSlice(img.stdErr.data(), img.width, dw));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    return img;
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(path.string() + ": cannot read EXR: " + e.what());
+  }
+}
+
+}  // namespace aof

@@ -1,0 +1,165 @@
+"""aofield bake through its command line: outputs, determinism and every bad-input case."""
+import filecmp
+import json
+import os
+import struct
+import subprocess
+import tempfile
+import unittest
+
+import gltf_writer as gw
+
+AOFIELD = os.environ["AOFIELD"]
+
+
+def run(*args, **kw):
+    return subprocess.run([AOFIELD, *map(str, args)], capture_output=True, text=True, timeout=600, **kw)
+
+
+class BakeCli(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def scene(self, doc, name="scene.gltf"):
+        path = os.path.join(self.dir, name)
+        gw.write(path, doc)
+        return path
+
+    def test_outputs_and_manifest(self):
+        scene = self.scene(gw.sphere_scene())
+        out = os.path.join(self.dir, "out")
+        r = run("bake", scene, "-o", out, "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        summary = json.loads(r.stdout)
+        self.assertEqual(summary["voxels"], 216)
+        with open(os.path.join(out, "manifest.json")) as f:
+            m = json.load(f)
+        self.assertEqual(m["input"]["file"], scene)
+        self.assertEqual(len(m["input"]["sha256"]), 64)
+        (entry,) = m["objects"]
+        self.assertEqual(entry["node"], "Sphere")
+        self.assertEqual(entry["settings"]["res"], [6, 6, 6])
+        self.assertEqual(entry["settings"]["cube"], 32)
+        self.assertEqual(len(entry["world_transform"]), 16)
+        self.assertIn("bake_seconds", entry)
+        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(os.path.getsize(os.path.join(out, name)) > 0)
+        with open(os.path.join(out, "Sphere.aofield"), "rb") as f:
+            data = f.read()
+        self.assertEqual(data[:8], b"AOFIELD\0")
+        resx, resy, resz, pitch = struct.unpack_from("<4I", data, 16)
+        self.assertEqual((resx, resy, resz, pitch), (6, 6, 6, 32))
+        self.assertEqual(len(data), 128 + 32 * 6 * 6)
+        # no temporary files are left behind
+        self.assertEqual(sorted(os.listdir(out)), ["Sphere.aofield", "Sphere.aofield.exr", "manifest.json"])
+
+    def test_same_bytes_at_any_thread_count(self):
+        scene = self.scene(gw.sphere_scene(res=(7, 5, 6)))
+        outs = []
+        for threads in (1, 2, 3):
+            out = os.path.join(self.dir, "t%d" % threads)
+            r = run("bake", scene, "-o", out, "--threads", threads, "--quiet")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            outs.append(out)
+        for out in outs[1:]:
+            for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+                self.assertTrue(filecmp.cmp(os.path.join(outs[0], name), os.path.join(out, name), shallow=False), name)
+
+    def test_object_flag_and_nothing_to_bake(self):
+        pos, idx = gw.uv_sphere()
+        scene = self.scene(gw.document([{"name": "Ball", "pos": pos, "idx": idx}]))
+        out = os.path.join(self.dir, "none")
+        r = run("bake", scene, "-o", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("nothing baked", r.stderr)
+        self.assertFalse(os.path.exists(out))
+        r = run("bake", scene, "-o", out, "--object", "Ball", "--res", "4,4,4", "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertTrue(os.path.exists(os.path.join(out, "Ball.aofield")))
+
+    def test_no_progress_bar_when_not_a_terminal(self):
+        scene = self.scene(gw.sphere_scene(res=(4, 4, 4)))
+        r = run("bake", scene, "-o", os.path.join(self.dir, "o"))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertNotIn("\r", r.stderr)
+
+    def test_help_on_the_subcommand(self):
+        r = run("bake", "--help")
+        self.assertEqual(r.returncode, 0)
+        for flag in ("--object", "--res", "--cube", "--gl", "--threads", "--quiet", "--json"):
+            self.assertIn(flag, r.stdout)
+
+    # Bad input: a one-line error naming the file and the problem, a non-zero exit, no output.
+    def refuse(self, scene_path, *extra, expect=None):
+        out = os.path.join(self.dir, "bad_out")
+        r = run("bake", scene_path, "-o", out, *extra)
+        self.assertNotEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = [l for l in r.stderr.splitlines() if l.strip()]
+        self.assertEqual(len(lines), 1, r.stderr)
+        if expect:
+            self.assertIn(expect, lines[0])
+        self.assertFalse(os.path.exists(out) and os.listdir(out), "partial output written")
+        return lines[0]
+
+    def test_missing_file(self):
+        path = os.path.join(self.dir, "missing.gltf")
+        self.assertIn(path, self.refuse(path, expect="no such file"))
+
+    def test_directory_instead_of_file(self):
+        self.refuse(self.dir, expect="directory")
+
+    def test_malformed_gltf(self):
+        path = os.path.join(self.dir, "broken.gltf")
+        with open(path, "w") as f:
+            f.write('{"asset": {"version": "2.0"}, "nodes": [')
+        self.assertIn(path, self.refuse(path, expect="malformed"))
+
+    def test_malformed_glb(self):
+        path = os.path.join(self.dir, "broken.glb")
+        with open(path, "wb") as f:
+            f.write(b"glTF" + struct.pack("<II", 2, 1000) + b"\0" * 20)
+        self.assertIn(path, self.refuse(path, expect="malformed GLB"))
+
+    def test_node_without_geometry(self):
+        doc = gw.sphere_scene()
+        doc["nodes"].append({"name": "Empty", "extras": {"aofield": {"res": [4, 4, 4]}}})
+        doc["scenes"][0]["nodes"].append(len(doc["nodes"]) - 1)
+        self.refuse(self.scene(doc), expect="'Empty' has no triangle geometry")
+
+    def test_unknown_object(self):
+        self.refuse(self.scene(gw.sphere_scene()), "--object", "Nope", expect="no node named 'Nope'")
+
+    def test_non_finite_vertex(self):
+        pos, idx = gw.uv_sphere()
+        pos[5] = (float("nan"), 0.0, 0.0)
+        doc = gw.document([{"name": "S", "pos": pos, "idx": idx, "extras": {"aofield": {}}}])
+        self.refuse(self.scene(doc), expect="non-finite")
+
+    def test_index_out_of_range(self):
+        pos, idx = gw.uv_sphere()
+        idx[7] = len(pos) + 5
+        doc = gw.document([{"name": "S", "pos": pos, "idx": idx, "extras": {"aofield": {}}}])
+        self.refuse(self.scene(doc), expect="out of range")
+
+    def test_res_out_of_range(self):
+        self.refuse(self.scene(gw.sphere_scene(res=(8, 0, 8)), "zero.gltf"), expect="out of range")
+        self.refuse(self.scene(gw.sphere_scene(res=(8, 257, 8)), "big.gltf"), expect="out of range")
+        self.refuse(self.scene(gw.sphere_scene()), "--res", "4,0,4", expect="--res")
+
+    def test_cube_out_of_range(self):
+        scene = self.scene(gw.sphere_scene())
+        self.refuse(scene, "--cube", "2", expect="--cube")
+        self.refuse(scene, "--cube", "5000", expect="--cube")
+
+    def test_bad_flags(self):
+        scene = self.scene(gw.sphere_scene())
+        self.refuse(scene, "--gl", "vulkan", expect="--gl")
+        self.refuse(scene, "--res", "4,4", expect="--res")
+
+
+if __name__ == "__main__":
+    unittest.main()
