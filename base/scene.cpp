@@ -232,6 +232,23 @@ std::optional<double> number(const json& o, const char* key, const std::string& 
   return o[key].get<double>();
 }
 
+// One vertex per triangle corner, each with its face's normal.
+TriangleMesh withFlatNormals(const TriangleMesh& m) {
+  TriangleMesh out;
+  for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]), c(m.positions[m.indices[t + 2]]);
+    const glm::dvec3 cr = glm::cross(b - a, c - a);
+    const double len = glm::length(cr);
+    const glm::vec3 n = len > 0 ? glm::vec3(cr / len) : glm::vec3(0);
+    for (int k = 0; k < 3; ++k) {
+      out.indices.push_back(static_cast<uint32_t>(out.positions.size()));
+      out.positions.push_back(m.positions[m.indices[t + k]]);
+      out.normals.push_back(n);
+    }
+  }
+  return out;
+}
+
 std::string readFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": cannot open file (" + std::strerror(errno) + ")");
@@ -349,6 +366,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           }
         }
       }
+      if (part.normals.empty()) part = withFlatNormals(part);  // glTF: absent normals are flat
       mesh.geometry.append(part, glm::dmat4(1.0));
     }
     scene.meshes_.push_back(std::move(mesh));

@@ -1,3 +1,3 @@
 # The aofield executable: thin subcommands over the libraries.
-add_executable(aofield main.cpp cli_util.cpp bake_command.cpp)
-target_link_libraries(aofield PRIVATE aofield_bake CLI11::CLI11)
+add_executable(aofield main.cpp cli_util.cpp bake_command.cpp gbuffer_command.cpp apply_command.cpp)
+target_link_libraries(aofield PRIVATE aofield_bake aofield_gbuffer aofield_apply CLI11::CLI11)

@@ -11,5 +11,7 @@ namespace aof::cmd {
 using Action = std::function<int()>;
 
 Action addBakeCommand(CLI::App& app);
+Action addGbufferCommand(CLI::App& app);
+Action addApplyCommand(CLI::App& app);
 
 }  // namespace aof::cmd

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
     actions[app.get_subcommands({})[before]] = std::move(a);
   };
   add(aof::cmd::addBakeCommand);
+  add(aof::cmd::addGbufferCommand);
+  add(aof::cmd::addApplyCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

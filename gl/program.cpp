@@ -22,9 +22,33 @@ std::string preamble(const Context& ctx, GLenum stage, const std::vector<std::st
   return p;
 }
 
+// Splices `#include "name"` lines with the embedded file of that name (one level deep is
+// all the shaders need; an include inside an include is expanded too).
+std::string expandIncludes(std::string_view text, int depth = 0) {
+  if (depth > 4) throw Error("shader includes nest too deeply");
+  std::string out;
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    const std::string_view line = text.substr(pos, end - pos);
+    if (line.rfind("#include \"", 0) == 0) {
+      const size_t close = line.find('"', 10);
+      if (close == std::string_view::npos) throw Error("malformed shader include: " + std::string(line));
+      out += expandIncludes(shaderSource(line.substr(10, close - 10)), depth + 1);
+      out += "\n";
+    } else {
+      out += line;
+      out += '\n';
+    }
+    pos = end + 1;
+  }
+  return out;
+}
+
 GLuint compile(const Context& ctx, GLenum stage, std::string_view file, const std::vector<std::string>& defines) {
   const Api& gl = ctx.api();
-  const std::string source = preamble(ctx, stage, defines) + std::string(shaderSource(file));
+  const std::string source = preamble(ctx, stage, defines) + expandIncludes(shaderSource(file));
   const GLuint shader = gl.CreateShader(stage);
   const char* text = source.c_str();
   gl.ShaderSource(shader, 1, &text, nullptr);

@@ -15,17 +15,19 @@ struct CommandSite {
     std::size_t listLength;  // 0 for get/put
 };
 
+constexpr std::size_t kWholeCommand = static_cast<std::size_t>(-1);  // not one list element
+
 std::string hex(std::uint64_t value) {
     std::ostringstream out;
     out << "0x" << std::hex << value;
     return out.str();
 }
 
-DmaError commandError(const CommandSite& site, std::optional<std::size_t> element, std::uint64_t lsAddress, Ea ea,
-                      std::uint64_t size, std::string_view rule) {
+DmaError commandError(const CommandSite& site, std::size_t element, std::uint64_t lsAddress, Ea ea, std::uint64_t size,
+                      std::string_view rule) {
     std::ostringstream message;
     message << "DMA error in " << dmaKindName(site.kind) << " '" << site.label << "'";
-    if (element) message << " element " << *element << " of " << site.listLength;
+    if (element != kWholeCommand) message << " element " << element << " of " << site.listLength;
     message << " (LS " << hex(lsAddress) << ", EA " << hex(ea) << ", size " << size << ", tag " << site.tag
             << "): " << rule;
     return DmaError(message.str());
@@ -127,25 +129,24 @@ void Mfc::issue(DmaKind kind, const LsBuffer& buffer, std::uint32_t lsOffset, Ea
     auto elementEa = [&](const DmaListElement& element) { return isList ? eaHigh | element.eaLow : eaBase; };
     const Ea firstEa = list.empty() ? eaBase : elementEa(list.front());
     const std::uint64_t firstSize = list.empty() ? 0 : list.front().size;
-    const std::optional<std::size_t> noElement;
 
     if (tag >= kDmaTagCount) {
-        throw commandError(site, noElement, firstLs, firstEa, firstSize,
+        throw commandError(site, kWholeCommand, firstLs, firstEa, firstSize,
                            "tag must be in 0.." + std::to_string(kDmaTagCount - 1));
     }
     if (isList && (list.empty() || list.size() > kMaxDmaListElements)) {
-        throw commandError(site, noElement, firstLs, firstEa, firstSize,
+        throw commandError(site, kWholeCommand, firstLs, firstEa, firstSize,
                            "a DMA list holds 1.." + std::to_string(kMaxDmaListElements) + " elements, this one " +
                                std::to_string(list.size()));
     }
     const std::uint64_t bufferEnd = std::uint64_t{buffer.lsAddress} + buffer.size;
     if (bufferEnd > localStore_.capacity()) {
-        throw commandError(site, noElement, firstLs, firstEa, firstSize,
+        throw commandError(site, kWholeCommand, firstLs, firstEa, firstSize,
                            "LS range of LsBuffer '" + buffer.name + "' lies outside the local store (capacity " +
                                std::to_string(localStore_.capacity()) + " bytes)");
     }
     if (!localStore_.holds(buffer)) {
-        throw commandError(site, noElement, firstLs, firstEa, firstSize,
+        throw commandError(site, kWholeCommand, firstLs, firstEa, firstSize,
                            "LsBuffer '" + buffer.name + "' is not allocated in the current job");
     }
 
@@ -156,7 +157,7 @@ void Mfc::issue(DmaKind kind, const LsBuffer& buffer, std::uint32_t lsOffset, Ea
     for (std::size_t i = 0; i < list.size(); ++i) {
         const std::uint32_t size = list[i].size;
         const Ea ea = elementEa(list[i]);
-        const std::optional<std::size_t> index = isList ? std::optional<std::size_t>(i) : std::nullopt;
+        const std::size_t index = isList ? i : kWholeCommand;
         if (auto rule = sizeAndAlignmentRule(ls, ea, size)) throw commandError(site, index, ls, ea, size, *rule);
         if (ls + size > localStore_.capacity()) {
             throw commandError(site, index, ls, ea, size,
@@ -165,8 +166,8 @@ void Mfc::issue(DmaKind kind, const LsBuffer& buffer, std::uint32_t lsOffset, Ea
         }
         if (ls + size > bufferEnd) {
             throw commandError(site, index, ls, ea, size,
-                               "LS range lies outside LsBuffer '" + buffer.name + "' [" + hex(buffer.lsAddress) +
-                                   ", " + hex(bufferEnd) + ")");
+                               "LS range lies outside LsBuffer '" + buffer.name + "' [" + hex(buffer.lsAddress) + ", " +
+                                   hex(bufferEnd) + ")");
         }
         if (isList && std::uint64_t{list[i].eaLow} + size > (1ull << 32)) {
             throw commandError(site, index, ls, ea, size,
@@ -191,8 +192,13 @@ void Mfc::issue(DmaKind kind, const LsBuffer& buffer, std::uint32_t lsOffset, Ea
     if (isList) stats.listElements += static_cast<std::uint32_t>(list.size());
     (isInbound(kind) ? stats.bytesIn : stats.bytesOut) += total;
 
-    DmaCommandOp op{kind, tag, static_cast<std::uint32_t>(firstLs), firstEa, static_cast<std::uint32_t>(total),
-                    command.elements, std::string(label)};
+    DmaCommandOp op{kind,
+                    tag,
+                    static_cast<std::uint32_t>(firstLs),
+                    firstEa,
+                    static_cast<std::uint32_t>(total),
+                    command.elements,
+                    std::string(label)};
     append(TraceOp{inPrefetchableInput_ ? JobPhase::PrefetchableInput : JobPhase::Body, std::move(op)});
     pending_.push_back(std::move(command));
     stats.peakUnwaited = std::max(stats.peakUnwaited, static_cast<std::uint32_t>(pending_.size()));

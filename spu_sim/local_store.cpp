@@ -16,8 +16,8 @@ LocalStore::LocalStore(LocalStoreConfig config)
     }
     if (reserve_ > capacity_) {
         std::ostringstream message;
-        message << "local store overflow: code-and-stack reserve of " << reserve_
-                << " bytes exceeds the capacity of " << capacity_ << " bytes";
+        message << "local store overflow: code-and-stack reserve of " << reserve_ << " bytes exceeds the capacity of "
+                << capacity_ << " bytes";
         throw LocalStoreOverflow(message.str());
     }
     storage_ = std::make_unique<Line[]>(capacity_ / sizeof(Line));
@@ -29,15 +29,14 @@ LsBuffer LocalStore::allocate(std::string name, std::size_t bytes, std::size_t a
                                     std::to_string(align));
     }
     const std::uint64_t start = (std::uint64_t{used_} + align - 1) / align * align;
-    const std::uint64_t end = start + bytes;
-    if (end > capacity_) {
+    if (start > capacity_ || bytes > capacity_ - start) {
         std::ostringstream message;
         message << "local store overflow: buffer '" << name << "' of " << bytes << " bytes (align " << align
                 << ") does not fit: " << used_ << " bytes in use (including the " << reserve_
                 << "-byte code-and-stack reserve) of a capacity of " << capacity_ << " bytes";
         throw LocalStoreOverflow(message.str());
     }
-    used_ = static_cast<std::uint32_t>(end);
+    used_ = static_cast<std::uint32_t>(start + bytes);
     highWater_ = std::max(highWater_, used_);
     return LsBuffer{static_cast<std::uint32_t>(start), static_cast<std::uint32_t>(bytes), std::move(name)};
 }

@@ -29,7 +29,7 @@ public:
 };
 
 struct LocalStoreConfig {
-    std::uint32_t capacityBytes = kDefaultLocalStoreBytes;            // --ls-kib
+    std::uint32_t capacityBytes = kDefaultLocalStoreBytes;  // --ls-kib
     std::uint32_t codeAndStackReserveBytes = kDefaultCodeAndStackReserveBytes;
 };
 

@@ -16,8 +16,8 @@ namespace aof::spu {
 
 // The part of the machine interface every kernel relies on; both machines satisfy it.
 template <class M>
-concept SpuMachine = requires(M& m, typename M::f4 f, typename M::u4 u, typename M::i4 i,
-                              std::span<const std::byte> ls, std::span<std::byte> out) {
+concept SpuMachine = requires(M& m, typename M::f4 f, typename M::u4 u, typename M::i4 i, std::span<const std::byte> ls,
+                              std::span<std::byte> out) {
     { m.splats(1.0f) } -> std::same_as<typename M::f4>;
     { m.madd(f, f, f) } -> std::same_as<typename M::f4>;
     { m.add(i, i) } -> std::same_as<typename M::i4>;
@@ -30,6 +30,7 @@ concept SpuMachine = requires(M& m, typename M::f4 f, typename M::u4 u, typename
     m.store(out, std::size_t{0}, f);
     m.branch(true);
     m.scalarOp(Pipe::Even, 2u);
+    m.drainPipeline();
     { m.counts() } -> std::same_as<InstructionCounts>;
     m.reset();
 };

@@ -51,6 +51,14 @@ void CountingMachine::branch(bool hinted, bool taken) {
 
 void CountingMachine::scalarOp(Pipe pipe, std::uint32_t latency) { schedule(InstructionTiming{pipe, latency}, 0); }
 
+void CountingMachine::drainPipeline() {
+    if (lastReady_ > nextCycle_) {
+        tally_.stallCycles += lastReady_ - nextCycle_;
+        nextCycle_ = lastReady_;
+    }
+    pairOpen_ = false;
+}
+
 InstructionCounts CountingMachine::counts() const {
     InstructionCounts counts = tally_;
     counts.cycles = nextCycle_ - origin_;

@@ -82,19 +82,35 @@ public:
     u4 cmpabsgt(f4 a, f4 b) { return op(InstructionClass::FixedPoint, native_.cmpabsgt(a.value, b.value), a, b); }
 
     // ---- select and logic ----------------------------------------------------------------
-    u4 sel(u4 a, u4 b, u4 m) { return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m); }
-    i4 sel(i4 a, i4 b, u4 m) { return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m); }
-    f4 sel(f4 a, f4 b, u4 m) { return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m); }
+    u4 sel(u4 a, u4 b, u4 m) {
+        return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m);
+    }
+    i4 sel(i4 a, i4 b, u4 m) {
+        return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m);
+    }
+    f4 sel(f4 a, f4 b, u4 m) {
+        return op(InstructionClass::FixedPoint, native_.sel(a.value, b.value, m.value), a, b, m);
+    }
     template <class T>
-    T bitAnd(T a, T b) { return op(InstructionClass::FixedPoint, native_.bitAnd(a.value, b.value), a, b); }
+    T bitAnd(T a, T b) {
+        return op(InstructionClass::FixedPoint, native_.bitAnd(a.value, b.value), a, b);
+    }
     template <class T>
-    T bitOr(T a, T b) { return op(InstructionClass::FixedPoint, native_.bitOr(a.value, b.value), a, b); }
+    T bitOr(T a, T b) {
+        return op(InstructionClass::FixedPoint, native_.bitOr(a.value, b.value), a, b);
+    }
     template <class T>
-    T bitXor(T a, T b) { return op(InstructionClass::FixedPoint, native_.bitXor(a.value, b.value), a, b); }
+    T bitXor(T a, T b) {
+        return op(InstructionClass::FixedPoint, native_.bitXor(a.value, b.value), a, b);
+    }
     template <class T>
-    T andc(T a, T b) { return op(InstructionClass::FixedPoint, native_.andc(a.value, b.value), a, b); }
+    T andc(T a, T b) {
+        return op(InstructionClass::FixedPoint, native_.andc(a.value, b.value), a, b);
+    }
     template <class T>
-    T nor(T a, T b) { return op(InstructionClass::FixedPoint, native_.nor(a.value, b.value), a, b); }
+    T nor(T a, T b) {
+        return op(InstructionClass::FixedPoint, native_.nor(a.value, b.value), a, b);
+    }
 
     // ---- conversions ---------------------------------------------------------------------
     f4 convtf(i4 a) { return op(InstructionClass::Convert, native_.convtf(a.value), a); }
@@ -115,7 +131,9 @@ public:
         return op(InstructionClass::Shuffle, native_.shuffle(a.value, b.value, pattern.value), a, b, pattern);
     }
     template <class T>
-    T splatLane(T a, int lane) { return op(InstructionClass::Shuffle, native_.splatLane(a.value, lane), a); }
+    T splatLane(T a, int lane) {
+        return op(InstructionClass::Shuffle, native_.splatLane(a.value, lane), a);
+    }
     template <class T>
     std::array<T, 4> transpose(const std::array<T, 4>& rows) {
         using Native = decltype(T::value);
@@ -138,9 +156,13 @@ public:
 
     // ---- min/max: compare + select --------------------------------------------------------
     template <class T>
-    T min(T a, T b) { return sel(a, b, cmpgt(a, b)); }
+    T min(T a, T b) {
+        return sel(a, b, cmpgt(a, b));
+    }
     template <class T>
-    T max(T a, T b) { return sel(b, a, cmpgt(a, b)); }
+    T max(T a, T b) {
+        return sel(b, a, cmpgt(a, b));
+    }
 
     // ---- lanes: one rotate/shuffle each; an extracted scalar's readiness is not tracked -----
     template <class T>
@@ -149,7 +171,9 @@ public:
         return native_.extract(a.value, lane);
     }
     template <class S, class T>
-    T insert(S x, T a, int lane) { return op(InstructionClass::Shuffle, native_.insert(x, a.value, lane), a); }
+    T insert(S x, T a, int lane) {
+        return op(InstructionClass::Shuffle, native_.insert(x, a.value, lane), a);
+    }
 
     // ---- local store ---------------------------------------------------------------------
     f4 loadF4(std::span<const std::byte> ls, std::size_t byteOffset) {
@@ -167,18 +191,28 @@ public:
         schedule(InstructionClass::LoadStore, a.ready);
     }
     template <class T, std::size_t E>
-    f4 loadF4(std::span<T, E> ls, std::size_t byteOffset) { return loadF4(std::as_bytes(ls), byteOffset); }
+    f4 loadF4(std::span<T, E> ls, std::size_t byteOffset) {
+        return loadF4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E>
-    u4 loadU4(std::span<T, E> ls, std::size_t byteOffset) { return loadU4(std::as_bytes(ls), byteOffset); }
+    u4 loadU4(std::span<T, E> ls, std::size_t byteOffset) {
+        return loadU4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E>
-    i4 loadI4(std::span<T, E> ls, std::size_t byteOffset) { return loadI4(std::as_bytes(ls), byteOffset); }
+    i4 loadI4(std::span<T, E> ls, std::size_t byteOffset) {
+        return loadI4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E, class V>
-    void store(std::span<T, E> ls, std::size_t byteOffset, V a) { store(std::as_writable_bytes(ls), byteOffset, a); }
+    void store(std::span<T, E> ls, std::size_t byteOffset, V a) {
+        store(std::span<std::byte>(std::as_writable_bytes(ls)), byteOffset, a);
+    }
 
     // 4 quadword loads, 4 shuffles moving each word into its lane, 3 selects merging them.
     u4 gather4(std::span<const std::byte> table, u4 byteOffsets);
     template <class T, std::size_t E>
-    u4 gather4(std::span<T, E> table, u4 byteOffsets) { return gather4(std::as_bytes(table), byteOffsets); }
+    u4 gather4(std::span<T, E> table, u4 byteOffsets) {
+        return gather4(std::span<const std::byte>(std::as_bytes(table)), byteOffsets);
+    }
 
     // ---- control code ---------------------------------------------------------------------
     // A branch (odd pipe) whose direction is mispredicted when it differs from the hint: the
@@ -187,6 +221,10 @@ public:
     // One instruction with no tracked operands or result (address arithmetic, loop counters).
     void scalarOp(Pipe pipe, std::uint32_t latency);
 
+    // The next instruction issues no earlier than every result so far is ready, as after a
+    // channel wait; the cycles skipped count as stalls.
+    void drainPipeline();
+
     InstructionCounts counts() const;
     // Restarts the tallies; values made before keep their readiness but count as ready now.
     void reset();
@@ -194,6 +232,12 @@ public:
     static std::array<float, 4> lanes(f4 a) { return NativeMachine::lanes(a.value); }
     static std::array<std::uint32_t, 4> lanes(u4 a) { return NativeMachine::lanes(a.value); }
     static std::array<std::int32_t, 4> lanes(i4 a) { return NativeMachine::lanes(a.value); }
+
+    // The cycle, counted from the last reset(), at which `value` is ready (0 if it already was).
+    template <class V>
+    std::uint64_t readyAt(const Timed<V>& value) const {
+        return std::max(value.ready, origin_) - origin_;
+    }
 
     const SimdTimingTable& timing() const { return timing_; }
 
@@ -205,7 +249,9 @@ private:
         return {value, schedule(c, ready)};
     }
     f4 estimateAndInterpolate(NativeMachine::f4 value, f4 a);
-    std::uint64_t schedule(InstructionClass c, std::uint64_t operandsReady) { return schedule(timing_[c], operandsReady); }
+    std::uint64_t schedule(InstructionClass c, std::uint64_t operandsReady) {
+        return schedule(timing_[c], operandsReady);
+    }
     // Issues one instruction; returns the cycle its result is ready.
     std::uint64_t schedule(const InstructionTiming& timing, std::uint64_t operandsReady);
 

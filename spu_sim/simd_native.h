@@ -32,7 +32,8 @@ inline void checkQuadword(const char* what, const std::byte* base, std::size_t s
     }
 }
 inline void checkLane(int lane) {
-    if (lane < 0 || lane > 3) [[unlikely]] throwLane(lane);
+    if (lane < 0 || lane > 3) [[unlikely]]
+        throwLane(lane);
 }
 }  // namespace simd_detail
 
@@ -89,7 +90,7 @@ public:
     f4 madd(f4 a, f4 b, f4 c) const { return {_mm_add_ps(_mm_mul_ps(a.v, b.v), c.v)}; }   // a*b + c
     f4 msub(f4 a, f4 b, f4 c) const { return {_mm_sub_ps(_mm_mul_ps(a.v, b.v), c.v)}; }   // a*b - c
     f4 nmsub(f4 a, f4 b, f4 c) const { return {_mm_sub_ps(c.v, _mm_mul_ps(a.v, b.v))}; }  // c - a*b
-    f4 re(f4 a) const { return {_mm_rcp_ps(a.v)}; }        // ~12-bit 1/a (frest + fi)
+    f4 re(f4 a) const { return {_mm_rcp_ps(a.v)}; }                                       // ~12-bit 1/a (frest + fi)
     f4 rsqrte(f4 a) const { return {_mm_rsqrt_ps(a.v)}; }  // ~12-bit 1/sqrt(a) (frsqest + fi)
 
     // ---- integer arithmetic --------------------------------------------------------------
@@ -187,8 +188,8 @@ public:
         return {f4{r0}, f4{r1}, f4{r2}, f4{r3}};
     }
     std::array<u4, 4> transpose(const std::array<u4, 4>& rows) const {
-        const std::array<f4, 4> t = transpose(std::array<f4, 4>{asF4(rows[0]), asF4(rows[1]), asF4(rows[2]),
-                                                                  asF4(rows[3])});
+        const std::array<f4, 4> t =
+            transpose(std::array<f4, 4>{asF4(rows[0]), asF4(rows[1]), asF4(rows[2]), asF4(rows[3])});
         return {asU4(t[0]), asU4(t[1]), asU4(t[2]), asU4(t[3])};
     }
 
@@ -236,14 +237,20 @@ public:
     }
     void store(std::span<std::byte> ls, std::size_t byteOffset, i4 a) const { store(ls, byteOffset, asU4(a)); }
     template <class T, std::size_t E>
-    f4 loadF4(std::span<T, E> ls, std::size_t byteOffset) const { return loadF4(std::as_bytes(ls), byteOffset); }
+    f4 loadF4(std::span<T, E> ls, std::size_t byteOffset) const {
+        return loadF4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E>
-    u4 loadU4(std::span<T, E> ls, std::size_t byteOffset) const { return loadU4(std::as_bytes(ls), byteOffset); }
+    u4 loadU4(std::span<T, E> ls, std::size_t byteOffset) const {
+        return loadU4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E>
-    i4 loadI4(std::span<T, E> ls, std::size_t byteOffset) const { return loadI4(std::as_bytes(ls), byteOffset); }
+    i4 loadI4(std::span<T, E> ls, std::size_t byteOffset) const {
+        return loadI4(std::span<const std::byte>(std::as_bytes(ls)), byteOffset);
+    }
     template <class T, std::size_t E, class V>
     void store(std::span<T, E> ls, std::size_t byteOffset, V a) const {
-        store(std::as_writable_bytes(ls), byteOffset, a);
+        store(std::span<std::byte>(std::as_writable_bytes(ls)), byteOffset, a);
     }
 
     // Four 32-bit words at 4-byte-aligned byte offsets into `table` (4 lqx + 4 shufb + 3 selb
@@ -258,11 +265,14 @@ public:
         return constU4(words);
     }
     template <class T, std::size_t E>
-    u4 gather4(std::span<T, E> table, u4 byteOffsets) const { return gather4(std::as_bytes(table), byteOffsets); }
+    u4 gather4(std::span<T, E> table, u4 byteOffsets) const {
+        return gather4(std::span<const std::byte>(std::as_bytes(table)), byteOffsets);
+    }
 
     // ---- control code and counts: no cost on the native path -------------------------------
     void branch(bool /*hinted*/, bool /*taken*/ = true) const {}
     void scalarOp(Pipe, std::uint32_t /*latency*/) const {}
+    void drainPipeline() const {}
     InstructionCounts counts() const { return {}; }
     void reset() const {}
 
@@ -299,10 +309,14 @@ private:
     }
     static __m128i broadcastLane(__m128i a, int lane) {
         switch (checkedLane(lane)) {
-            case 0: return _mm_shuffle_epi32(a, 0x00);
-            case 1: return _mm_shuffle_epi32(a, 0x55);
-            case 2: return _mm_shuffle_epi32(a, 0xaa);
-            default: return _mm_shuffle_epi32(a, 0xff);
+            case 0:
+                return _mm_shuffle_epi32(a, 0x00);
+            case 1:
+                return _mm_shuffle_epi32(a, 0x55);
+            case 2:
+                return _mm_shuffle_epi32(a, 0xaa);
+            default:
+                return _mm_shuffle_epi32(a, 0xff);
         }
     }
     static int checkedLane(int lane) {

@@ -16,15 +16,15 @@ struct InstructionTiming {
 
 // Instruction classes, each with the SPU instructions it stands for.
 enum class InstructionClass : std::uint8_t {
-    Float,         // fa, fs, fm, fma, fms, fnms
-    Convert,       // csflt, cuflt, cflts, cfltu
-    FixedPoint,    // a, sf, and, or, xor, andc, nor, selb, ceq, cgt, clgt, fcgt, fceq, fcmgt
-    Shift,         // shli, rotmi, rotmai, roti
-    LoadStore,     // lqd, lqx, stqd
-    Shuffle,       // shufb, rotqby
-    Estimate,      // frest, frsqest
-    Interpolate,   // fi (the refinement step after an estimate)
-    Branch,        // br, brz, brnz, bi
+    Float,        // fa, fs, fm, fma, fms, fnms
+    Convert,      // csflt, cuflt, cflts, cfltu
+    FixedPoint,   // a, sf, and, or, xor, andc, nor, selb, ceq, cgt, clgt, fcgt, fceq, fcmgt
+    Shift,        // shli, rotmi, rotmai, roti
+    LoadStore,    // lqd, lqx, stqd
+    Shuffle,      // shufb, rotqby
+    Estimate,     // frest, frsqest
+    Interpolate,  // fi (the refinement step after an estimate)
+    Branch,       // br, brz, brnz, bi
 };
 inline constexpr std::size_t kInstructionClassCount = 9;
 

@@ -7,11 +7,16 @@ namespace aof::spu {
 
 std::string_view segmentKindName(SegmentKind kind) {
     switch (kind) {
-        case SegmentKind::AtomicFetch: return "atomic fetch";
-        case SegmentKind::Compute: return "compute";
-        case SegmentKind::DmaWait: return "DMA wait";
-        case SegmentKind::QueueStall: return "MFC queue stall";
-        case SegmentKind::Drain: return "final drain";
+        case SegmentKind::AtomicFetch:
+            return "atomic fetch";
+        case SegmentKind::Compute:
+            return "compute";
+        case SegmentKind::DmaWait:
+            return "DMA wait";
+        case SegmentKind::QueueStall:
+            return "MFC queue stall";
+        case SegmentKind::Drain:
+            return "final drain";
     }
     return "?";
 }
@@ -40,7 +45,8 @@ std::string Timeline::summary() const {
     std::snprintf(line, sizeof line, "frame %.0f cycles = %.3f ms on %u SPUs at %.2f GHz, %zu jobs\n", frameCycles,
                   frameMs(), spuCount, clockHz / 1e9, jobs.size());
     out += line;
-    std::snprintf(line, sizeof line, "utilisation %.1f%%, DMA wait %.1f%%\n", 100 * utilisation(), 100 * dmaWaitShare());
+    std::snprintf(line, sizeof line, "utilisation %.1f%%, DMA wait %.1f%%\n", 100 * utilisation(),
+                  100 * dmaWaitShare());
     out += line;
     for (std::size_t s = 0; s < spus.size(); ++s) {
         const SpuTiming& spu = spus[s];

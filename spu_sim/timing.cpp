@@ -103,7 +103,8 @@ public:
             for (std::uint32_t s = 0; s < spus_.size(); ++s) resumeIfSatisfied(s);
         }
         for (std::uint32_t s = 0; s < spus_.size(); ++s) {
-            if (spus_[s].status != Status::Done) throw std::logic_error("timing replay: SPU " + std::to_string(s) + " stuck");
+            if (spus_[s].status != Status::Done)
+                throw std::logic_error("timing replay: SPU " + std::to_string(s) + " stuck");
         }
         finishTotals();
         return std::move(timeline_);
@@ -326,7 +327,8 @@ private:
                 addSegment(s, SegmentKind::Drain, JobPhase::Body, spu.stalledJob, spu.since, now_, "final drain");
                 totals.dmaWaitCycles += stalled;
                 break;
-            default: return;
+            default:
+                return;
         }
         spu.status = Status::Ready;
     }

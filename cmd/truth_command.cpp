@@ -1,0 +1,93 @@
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "base/error.h"
+#include "base/gbuffer.h"
+#include "base/scene.h"
+#include "cmd/commands.h"
+#include "measure/truth.h"
+
+namespace aof::cmd {
+
+namespace {
+struct TruthArgs {
+  std::string scene;
+  std::string gbuffer;
+  std::string out;
+  std::string png;
+  long long rays = 256;
+  std::string occluders = "baked";
+  uint64_t seed = 1;
+  int threads = 0;
+};
+
+// Outputs are written only after the trace; a missing directory is found before it.
+void checkOutputDirectory(const std::string& path, const std::string& flag) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (!dir.empty() && !std::filesystem::is_directory(dir))
+    throw Error(flag + " '" + path + "': directory '" + dir.string() + "' does not exist");
+}
+}  // namespace
+
+Action addTruthCommand(CLI::App& app) {
+  auto args = std::make_shared<TruthArgs>();
+  CLI::App* c = app.add_subcommand("truth", "Ray-trace the ground-truth AO of a G-buffer (docs/truth.md)");
+  c->add_option("scene", args->scene, "glTF 2.0 scene (.gltf or .glb) the G-buffer was rendered from")->required();
+  c->add_option("--gbuffer", args->gbuffer, "G-buffer EXR (aofield gbuffer)")->required();
+  c->add_option("-o,--output", args->out, "Output AO image (EXR: AO, valid, AOStdErr)")->required();
+  c->add_option("--rays", args->rays, "Cosine-weighted rays per pixel, 1..1000000")->capture_default_str();
+  c->add_option("--occluders", args->occluders,
+                "baked: the extras.aofield / extras.aodecal nodes and their subtrees; all: every mesh")
+      ->capture_default_str();
+  c->add_option("--seed", args->seed, "Seed of the per-pixel sample randomisation")->capture_default_str();
+  c->add_option("--threads", args->threads, "Worker threads, 0 = all cores")->capture_default_str();
+  c->add_option("--png", args->png, "Also write the AO as an 8-bit grey PNG");
+  return [args]() {
+    measure::TruthOptions o;
+    if (args->rays < 1 || args->rays > 1'000'000)
+      throw Error("--rays " + std::to_string(args->rays) + ": must be between 1 and 1000000");
+    o.rays = static_cast<int>(args->rays);
+    if (args->occluders == "baked") o.occluders = measure::TruthOptions::Occluders::Baked;
+    else if (args->occluders == "all") o.occluders = measure::TruthOptions::Occluders::All;
+    else throw Error("--occluders '" + args->occluders + "': expected baked or all");
+    if (args->threads < 0 || args->threads > 1024) throw Error("--threads must be between 0 and 1024");
+    o.threads = args->threads;
+    o.seed = args->seed;
+    checkOutputDirectory(args->out, "--output");
+    if (!args->png.empty()) checkOutputDirectory(args->png, "--png");
+
+    const Scene scene = Scene::load(args->scene);
+    const GBuffer gbuffer = GBuffer::read(args->gbuffer);
+    if (gbuffer.sceneHash != scene.contentHash())
+      std::fprintf(stderr, "aofield truth: warning: %s was rendered from %s, not from %s (sha256 %s)\n",
+                   args->gbuffer.c_str(), gbuffer.sceneHash.empty() ? "an unrecorded scene" : gbuffer.sceneHash.c_str(),
+                   args->scene.c_str(), scene.contentHash().c_str());
+
+    const auto start = std::chrono::steady_clock::now();
+    const AoImage truth = measure::computeTruth(scene, gbuffer, o);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    truth.write(args->out);
+    if (!args->png.empty()) truth.writePng(args->png);
+
+    size_t traced = 0;
+    double sumAo = 0.0, sumStdErr = 0.0;
+    for (size_t i = 0; i < truth.ao.size(); ++i)
+      if (truth.valid[i] > 0.5f) {
+        ++traced;
+        sumAo += truth.ao[i];
+        sumStdErr += truth.stdErr[i];
+      }
+    const double rays = static_cast<double>(traced) * static_cast<double>(o.rays);
+    const double n = traced > 0 ? static_cast<double>(traced) : 1.0;
+    std::printf("traced %zu pixels x %d rays in %.2f s (%.2f M rays/s): mean AO %.4f, mean std err %.4f -> %s\n",
+                traced, o.rays, seconds, seconds > 0 ? rays / seconds * 1e-6 : 0.0, sumAo / n, sumStdErr / n,
+                args->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace aof::cmd
