@@ -15,6 +15,8 @@ std::string_view toString(Method m) {
   return "naive";
 }
 
+std::string methodNames() { return "naive"; }
+
 std::optional<Method> parseMethod(std::string_view s) {
   if (s == "naive") return Method::Naive;
   return std::nullopt;

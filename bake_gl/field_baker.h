@@ -16,6 +16,7 @@ namespace aof::bake {
 enum class Method { Naive };
 std::string_view toString(Method m);
 std::optional<Method> parseMethod(std::string_view s);
+std::string methodNames();  // "naive, raster, ..." for help and error messages
 
 struct FieldBakeRequest {
   const TriangleMesh* object = nullptr;  // object space

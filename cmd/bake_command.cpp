@@ -37,7 +37,7 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--padding", args->padding, "Box margin on every side, object units (overrides extras)");
   c->add_option("--gl", args->gl, "GL backend: auto, egl or osmesa")->capture_default_str();
   c->add_option("--threads", args->threads, "Worker threads, each with its own GL context")->capture_default_str();
-  c->add_option("--method", args->method, "Bake method: naive")->capture_default_str();
+  c->add_option("--method", args->method, "Bake method: " + bake::methodNames())->capture_default_str();
   c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress bar or messages");
   c->add_flag("--json", args->json, "Print a JSON summary on stdout");
@@ -54,7 +54,7 @@ Action addBakeCommand(CLI::App& app) {
     if (args->threads < 1 || args->threads > 256) throw Error("--threads must be between 1 and 256");
     o.threads = args->threads;
     auto method = bake::parseMethod(args->method);
-    if (!method) throw Error("--method '" + args->method + "': expected naive");
+    if (!method) throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
     o.method = *method;
     auto boundary = parseBoundary(args->boundary);
     if (!boundary) throw Error("--boundary '" + args->boundary + "': expected fade, max or none");
