@@ -23,6 +23,7 @@ if(AOFIELD_FUZZ)
 endif()
 
 find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)

@@ -81,6 +81,9 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     p.box = bounds.expanded(p.padding);
     p.res = options.res ? *options.res : spec.res.value_or(defaultRes(p.box.size()));
     checkRes(p.res, where);
+    if (options.resScale != 1.0)
+      for (int c = 0; c < 3; ++c)
+        p.res[c] = std::clamp(static_cast<int>(std::lround(p.res[c] * options.resScale)), 1, kMaxFieldRes);
     p.cube = options.cube.value_or(kDefaultCube);
     p.stem = fileStem(node.name);
     if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);

@@ -28,6 +28,7 @@ struct BakeOptions {
   std::optional<glm::ivec3> res;     // overrides extras
   std::optional<int> cube;
   std::optional<double> padding;
+  double resScale = 1.0;  // multiplies every object's resolution (report sweeps)
   gl::Backend backend = gl::Backend::Auto;
   int threads = 1;
   Method method = Method::Naive;

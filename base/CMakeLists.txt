@@ -1,7 +1,7 @@
 # aofield_base: what every stage shares: scene loading (glTF), the field and manifest file
 # formats, hashing, atomic output files.
 find_package(OpenSSL REQUIRED)
-pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+
 add_library(aofield_base STATIC
   atomic_file.cpp camera.cpp field.cpp field_exr.cpp gbuffer.cpp hash.cpp manifest.cpp occlusion.cpp
   scene.cpp tinygltf_impl.cpp

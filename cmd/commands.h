@@ -13,5 +13,8 @@ using Action = std::function<int()>;
 Action addBakeCommand(CLI::App& app);
 Action addGbufferCommand(CLI::App& app);
 Action addApplyCommand(CLI::App& app);
+Action addTruthCommand(CLI::App& app);
+Action addCompareCommand(CLI::App& app);
+Action addReportCommand(CLI::App& app);
 
 }  // namespace aof::cmd

@@ -19,6 +19,9 @@ int main(int argc, char** argv) {
   add(aof::cmd::addBakeCommand);
   add(aof::cmd::addGbufferCommand);
   add(aof::cmd::addApplyCommand);
+  add(aof::cmd::addTruthCommand);
+  add(aof::cmd::addCompareCommand);
+  add(aof::cmd::addReportCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,89 @@
+#include "measure/ray_scene.h"
+
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "base/error.h"
+
+namespace aof::measure {
+namespace {
+
+std::string errorName(RTCError e) {
+  switch (e) {
+    case RTC_ERROR_NONE: return "no error";
+    case RTC_ERROR_UNKNOWN: return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
+    case RTC_ERROR_CANCELLED: return "cancelled";
+  }
+  return "error " + std::to_string(static_cast<int>(e));
+}
+
+void check(RTCDevice device, const char* what) {
+  const RTCError e = rtcGetDeviceError(device);
+  if (e != RTC_ERROR_NONE) throw Error(std::string("Embree: ") + what + ": " + errorName(e));
+}
+
+struct GeometryRelease {
+  void operator()(RTCGeometry g) const { rtcReleaseGeometry(g); }
+};
+
+}  // namespace
+
+RayScene::RayScene(const TriangleMesh& mesh) {
+  device_.reset(rtcNewDevice(nullptr));
+  if (!device_) throw Error("Embree: cannot create a device: " + errorName(rtcGetDeviceError(nullptr)));
+  RTCDevice device = device_.get();
+  scene_.reset(rtcNewScene(device));
+  check(device, "cannot create a scene");
+  rtcSetSceneFlags(scene_.get(), RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(scene_.get(), RTC_BUILD_QUALITY_HIGH);
+
+  if (!mesh.empty()) {
+    for (uint32_t i : mesh.indices)
+      if (i >= mesh.positions.size()) throw Error("Embree: a triangle index is out of range");
+    std::unique_ptr<RTCGeometryTy, GeometryRelease> geometry(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
+    check(device, "cannot create a triangle geometry");
+    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0,
+                                                                 RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                                 mesh.positions.size()));
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0,
+                                                                   RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                                                   mesh.triangleCount()));
+    check(device, "cannot allocate the geometry buffers");
+    static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
+    std::memcpy(vertices, mesh.positions.data(), mesh.positions.size() * sizeof(glm::vec3));
+    std::memcpy(indices, mesh.indices.data(), mesh.triangleCount() * 3 * sizeof(unsigned));
+    rtcCommitGeometry(geometry.get());
+    rtcAttachGeometry(scene_.get(), geometry.get());  // the scene keeps its own reference
+    check(device, "cannot attach the triangles");
+  }
+  rtcCommitScene(scene_.get());
+  check(device, "cannot build the scene");
+}
+
+bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  RTCRay ray;
+  ray.org_x = origin.x;
+  ray.org_y = origin.y;
+  ray.org_z = origin.z;
+  ray.tnear = tnear;
+  ray.dir_x = direction.x;
+  ray.dir_y = direction.y;
+  ray.dir_z = direction.z;
+  ray.time = 0.0f;
+  ray.tfar = tfar;
+  ray.mask = 0xFFFFFFFFu;
+  ray.id = 0;
+  ray.flags = 0;
+  rtcOccluded1(scene_.get(), &context, &ray);
+  return ray.tfar == -std::numeric_limits<float>::infinity();  // Embree's mark for "hit"
+}
+
+}  // namespace aof::measure

@@ -1,0 +1,35 @@
+// Occlusion queries against a triangle mesh through Embree: one device and one scene, built
+// once (robust traversal, high build quality) and then only read, so any number of threads
+// may query it at the same time.
+#pragma once
+
+#include <memory>
+
+#include <embree3/rtcore.h>
+#include <glm/glm.hpp>
+
+#include "base/triangle_mesh.h"
+
+namespace aof::measure {
+
+class RayScene {
+ public:
+  // Throws aof::Error when Embree cannot create the device or build the scene.
+  explicit RayScene(const TriangleMesh& mesh);
+
+  // True when some triangle (front or back face) is hit at a distance in [tnear, tfar].
+  bool occluded(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const;
+
+ private:
+  struct DeviceRelease {
+    void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+  };
+  struct SceneRelease {
+    void operator()(RTCScene s) const { rtcReleaseScene(s); }
+  };
+  // Declaration order matters: the scene is released before the device that owns it.
+  std::unique_ptr<RTCDeviceTy, DeviceRelease> device_;
+  std::unique_ptr<RTCSceneTy, SceneRelease> scene_;
+};
+
+}  // namespace aof::measure
