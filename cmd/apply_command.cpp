@@ -53,10 +53,10 @@ Action addApplyCommand(CLI::App& app) {
 
     const Scene scene = Scene::load(a->scene);
     const GBuffer g = GBuffer::read(a->gbuffer);
+    const apply::FieldSet fields = apply::loadFieldSet(scene, a->fields, s.format);
     if (!g.sceneHash.empty() && g.sceneHash != scene.contentHash())
       std::fprintf(stderr, "aofield apply: warning: %s was rendered from another scene than %s\n", a->gbuffer.c_str(),
                    a->scene.c_str());
-    const apply::FieldSet fields = apply::loadFieldSet(scene, a->fields, s.format);
 
     std::unique_ptr<gl::Context> ctx;
     std::unique_ptr<apply::Engine> engine;

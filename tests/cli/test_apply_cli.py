@@ -1,0 +1,190 @@
+"""gbuffer, apply, truth, compare and report through the command line: a transformed
+instance against the same geometry baked in place, the report's files, and bad input."""
+import json
+import math
+import os
+import subprocess
+import tempfile
+import unittest
+
+import gltf_writer as gw
+
+AOFIELD = os.environ["AOFIELD"]
+CAMERA = "eye=2.5,3.2,4.5;target=0.6,0.3,-0.2;up=0,1,0;fov=55"
+
+
+def run(*args):
+    return subprocess.run([AOFIELD, *map(str, args)], capture_output=True, text=True, timeout=900)
+
+
+def ok(test, *args):
+    r = run(*args)
+    test.assertEqual(r.returncode, 0, "aofield %s failed: %s" % (" ".join(map(str, args)), r.stderr))
+    return r
+
+
+def box(lo, hi):
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    pos = [(x0, y0, z0), (x1, y0, z0), (x0, y1, z0), (x1, y1, z0), (x0, y0, z1), (x1, y0, z1), (x0, y1, z1), (x1, y1, z1)]
+    faces = [(0, 4, 6, 2), (1, 3, 7, 5), (0, 1, 5, 4), (2, 6, 7, 3), (0, 2, 3, 1), (4, 5, 7, 6)]
+    idx = []
+    for a, b, c, d in faces:
+        idx += [a, b, c, a, c, d]
+    return pos, idx
+
+
+def trs_matrix(t, yaw_deg, s):
+    c, n = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
+    rot = [[c, 0, n], [0, 1, 0], [-n, 0, c]]
+    return [[rot[r][k] * s[k] for k in range(3)] + [t[r]] for r in range(3)]
+
+
+def apply_matrix(m, p):
+    return tuple(sum(m[r][k] * p[k] for k in range(3)) + m[r][3] for r in range(3))
+
+
+class ApplyCli(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.d = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, name):
+        return os.path.join(self.d, name)
+
+    def stats(self, a, b, *extra):
+        return json.loads(ok(self, "compare", a, b, "--json", *extra).stdout)
+
+    def test_transformed_instance_matches_geometry_baked_in_place(self):
+        pos, idx = box((-0.5, 0.0, -0.4), (0.5, 0.6, 0.4))
+        t, yaw, s = (0.6, 0.1, -0.3), 35.0, (1.3, 0.8, 1.0)
+        ground = gw.quad(8.0)
+        res = [12, 8, 12]
+        instance = gw.document([
+            {"name": "Crate", "pos": pos, "idx": idx, "extras": {"aofield": {"res": res, "padding": 0.6}},
+             "node": {"translation": list(t), "rotation": [0, math.sin(math.radians(yaw) / 2), 0, math.cos(math.radians(yaw) / 2)],
+                      "scale": list(s)}},
+            {"name": "Ground", "pos": ground[0], "idx": ground[1]}])
+        m = trs_matrix(t, yaw, s)
+        baked = gw.document([
+            {"name": "Crate", "pos": [apply_matrix(m, p) for p in pos], "idx": idx,
+             "extras": {"aofield": {"res": res, "padding": 0.6}}},
+            {"name": "Ground", "pos": ground[0], "idx": ground[1]}])
+        results = {}
+        for name, doc in (("instance", instance), ("inplace", baked)):
+            scene = self.path(name + ".gltf")
+            gw.write(scene, doc)
+            ok(self, "bake", scene, "-o", self.path(name + "_f"), "--cube", "24", "--quiet")
+            ok(self, "gbuffer", scene, "--camera", CAMERA, "--size", "240x135", "-o", self.path(name + "_g.exr"))
+            ok(self, "apply", scene, "--gbuffer", self.path(name + "_g.exr"), "--fields", self.path(name + "_f"),
+               "-o", self.path(name + "_ao.exr"))
+            results[name] = self.path(name + "_ao.exr")
+        ok(self, "truth", self.path("inplace.gltf"), "--gbuffer", self.path("inplace_g.exr"), "-o", self.path("t.exr"),
+           "--rays", "128")
+        between = self.stats(results["instance"], results["inplace"], "--below", "0.999")
+        instance_err = self.stats(results["instance"], self.path("t.exr"), "--below", "0.999")
+        inplace_err = self.stats(results["inplace"], self.path("t.exr"), "--below", "0.999")
+        print("instance vs in place: MAE %.4f (p99 %.4f); vs truth: instance %.4f, in place %.4f" %
+              (between["mae"], between["p99"], instance_err["mae"], inplace_err["mae"]))
+        # The two boxes differ (object-unit padding, rotated vs axis-aligned), so the images differ
+        # where one box reaches and the other does not; against truth the instance must be as good.
+        self.assertGreater(between["count"], 800)
+        self.assertLess(between["mae"], 0.05)
+        self.assertLess(instance_err["mae"], 0.03)
+        self.assertLess(instance_err["mae"], inplace_err["mae"] + 0.005)
+
+    def scene(self):
+        scene = self.path("sp.gltf")
+        if not os.path.exists(scene):
+            gw.write(scene, gw.sphere_scene(res=(8, 8, 8), padding=1.5))
+        return scene
+
+    def fields(self):
+        out = self.path("f")
+        if not os.path.exists(out):
+            ok(self, "bake", self.scene(), "-o", out, "--cube", "16", "--quiet")
+        return out
+
+    def gbuffer(self, size="160x90"):
+        g = self.path("g_%s.exr" % size)
+        if not os.path.exists(g):
+            ok(self, "gbuffer", self.scene(), "--camera", "eye=0,4,6;target=0,0.5,0;up=0,1,0;fov=50", "--size", size,
+               "-o", g)
+        return g
+
+    def refuse(self, *args, expect=None, output=None):
+        r = run(*args)
+        self.assertNotEqual(r.returncode, 0, r.stdout + r.stderr)
+        lines = [l for l in r.stderr.splitlines() if l.strip()]
+        self.assertEqual(len(lines), 1, r.stderr)
+        if expect:
+            self.assertIn(expect, lines[0])
+        if output:
+            self.assertFalse(os.path.exists(output), "output written despite the error")
+
+    def test_unknown_camera(self):
+        out = self.path("g.exr")
+        self.refuse("gbuffer", self.scene(), "--camera", "Nope", "-o", out, expect="no camera named 'Nope'", output=out)
+        self.refuse("gbuffer", self.scene(), "--camera", "7", "-o", out, expect="out of range", output=out)
+        self.refuse("gbuffer", self.scene(), "--camera", "eye=0,1,2;target=0,1,2;fov=40", "-o", out, expect="coincide",
+                    output=out)
+
+    def test_gbuffer_without_header(self):
+        out = self.path("ao.exr")
+        # An AO image is an EXR, but not a G-buffer.
+        ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.fields(), "-o", self.path("a.exr"))
+        self.refuse("apply", self.scene(), "--gbuffer", self.path("a.exr"), "--fields", self.fields(), "-o", out,
+                    expect="not an aofield G-buffer", output=out)
+        self.refuse("truth", self.scene(), "--gbuffer", self.path("a.exr"), "-o", out, expect="not an aofield G-buffer",
+                    output=out)
+
+    def test_fields_directory_that_does_not_match(self):
+        out = self.path("ao.exr")
+        other = self.path("other.gltf")
+        pos, idx = gw.uv_sphere(0.7, (0.0, 1.0, 0.0))
+        gw.write(other, gw.document([{"name": "Sphere", "pos": pos, "idx": idx, "extras": {"aofield": {}}}]))
+        self.refuse("apply", other, "--gbuffer", self.gbuffer(), "--fields", self.fields(), "-o", out,
+                    expect="other geometry", output=out)
+        renamed = self.path("renamed.gltf")
+        doc = gw.sphere_scene(res=(8, 8, 8), padding=1.5)
+        doc["nodes"][0]["name"] = "Ball"
+        gw.write(renamed, doc)
+        self.refuse("apply", renamed, "--gbuffer", self.gbuffer(), "--fields", self.fields(), "-o", out,
+                    expect="no node 'Sphere'", output=out)
+        self.refuse("apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.d, "-o", out,
+                    expect="no manifest.json", output=out)
+
+    def test_compare_refuses_other_sizes(self):
+        a, b = self.path("a.exr"), self.path("b.exr")
+        ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer("160x90"), "--fields", self.fields(), "-o", a)
+        ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer("80x45"), "--fields", self.fields(), "-o", b)
+        self.refuse("compare", a, b, expect="80x45")
+
+    def test_engines_and_bench_line(self):
+        a, b = self.path("ref.exr"), self.path("gl.exr")
+        r = ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.fields(), "-o", a,
+               "--bench", "3", "--png", self.path("ref.png"))
+        self.assertRegex(r.stdout, r"apply ms: median [0-9.]+ min [0-9.]+ max [0-9.]+")
+        ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.fields(), "-o", b, "--engine", "gl")
+        self.assertLessEqual(self.stats(a, b)["max"], 1 / 255)
+        with open(self.path("ref.png"), "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+    def test_report_quick(self):
+        out = self.path("report")
+        ok(self, "report", self.scene(), "-o", out, "--quick", "--size", "120x68", "--rays", "32")
+        for name in ("report.md", "results.csv", "error_vs_bake_time.png", "error_vs_apply_time.png", "ao.png",
+                     "truth.png", "error.png"):
+            self.assertGreater(os.path.getsize(os.path.join(out, name)), 0, name)
+        with open(os.path.join(out, "results.csv")) as f:
+            header = f.readline().strip().split(",")
+            rows = [dict(zip(header, l.strip().split(","))) for l in f]
+        engines = {r["engine"] for r in rows}
+        self.assertTrue({"reference", "gl"} <= engines)
+        self.assertTrue(all(float(r["mae"]) >= 0 for r in rows if r["mae"] != "-"))
+
+
+if __name__ == "__main__":
+    unittest.main()
