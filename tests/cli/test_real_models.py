@@ -1,0 +1,70 @@
+"""The real glTF models in ../shared/assets/gltf (tests and benchmarks only; never copied into
+the repository): each loads, bakes and applies.  Skips cleanly when the folder is absent."""
+import json
+import os
+import struct
+import subprocess
+import tempfile
+import unittest
+
+AOFIELD = os.environ["AOFIELD"]
+ASSETS = os.path.join(os.environ.get("AOFIELD_SHARED_DIR", ""), "assets", "gltf")
+MODELS = ["Box.glb", "BoxTextured.glb", "Duck.glb", "Bench_1.glb", "Houseplant_3.glb", "CesiumMilkTruck.glb",
+          "Fox.glb", "Avocado/Avocado.gltf", "Suzanne/Suzanne.gltf", "WaterBottle/WaterBottle.gltf",
+          "Lantern/Lantern.gltf", "FlightHelmet/FlightHelmet.gltf", "kenney/character.glb",
+          "kenney-racing/vehicle-truck-red.glb", "kenney/building-small-a.glb"]
+
+
+def gltf_json(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] == b"glTF":
+        length, kind = struct.unpack_from("<II", data, 12)
+        return json.loads(data[20:20 + length])
+    return json.loads(data)
+
+
+def mesh_roots(doc):
+    """Names of scene root nodes whose subtree holds a mesh."""
+    nodes = doc.get("nodes", [])
+
+    def has_mesh(i):
+        n = nodes[i]
+        return "mesh" in n or any(has_mesh(c) for c in n.get("children", []))
+
+    scene = doc.get("scenes", [{}])[doc.get("scene", 0)]
+    return [nodes[i].get("name", "node%d" % i) for i in scene.get("nodes", []) if has_mesh(i)]
+
+
+@unittest.skipUnless(os.path.isdir(ASSETS), "needs ../shared/assets/gltf (real models); not present here")
+class RealModels(unittest.TestCase):
+    def test_every_model_bakes_and_applies(self):
+        for model in MODELS:
+            path = os.path.join(ASSETS, model)
+            if not os.path.exists(path):
+                continue
+            with self.subTest(model=model), tempfile.TemporaryDirectory() as d:
+                roots = mesh_roots(gltf_json(path))
+                self.assertTrue(roots, model)
+                args = [AOFIELD, "bake", path, "-o", os.path.join(d, "f"), "--res", "4,4,4", "--cube", "8", "--quiet"]
+                for name in roots[:2]:
+                    args += ["--object", name]
+                r = subprocess.run(args, capture_output=True, text=True, timeout=600)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                with open(os.path.join(d, "f", "manifest.json")) as f:
+                    manifest = json.load(f)
+                for entry in manifest["objects"]:
+                    with open(os.path.join(d, "f", entry["files"]["runtime"]), "rb") as f:
+                        data = f.read()
+                    self.assertEqual(len(data), 128 + 16 * 4 * 4)
+                g = os.path.join(d, "g.exr")
+                r = subprocess.run([AOFIELD, "gbuffer", path, "--camera", "eye=3,3,3;target=0,0,0;up=0,1,0;fov=60",
+                                    "--size", "64x36", "-o", g], capture_output=True, text=True, timeout=300)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                r = subprocess.run([AOFIELD, "apply", path, "--gbuffer", g, "--fields", os.path.join(d, "f"),
+                                    "-o", os.path.join(d, "ao.exr")], capture_output=True, text=True, timeout=300)
+                self.assertEqual(r.returncode, 0, r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
