@@ -95,7 +95,8 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
 }
 
 nlohmann::json bakeSettingsJson(const BakeOptions& o) {
-  return {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)}};
+  return {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)},
+          {"lod_error_texels", o.lodErrorTexels}};
 }
 
 std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
@@ -107,6 +108,7 @@ std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
                                    {"box_max", {p.box.max.x, p.box.max.y, p.box.max.z}},
                                    {"cube", p.cube},
                                    {"method", toString(o.method)},
+                                   {"lod_error_texels", o.method == Method::Raster ? o.lodErrorTexels : 0.0},
                                    {"boundary", toString(o.boundary)}};
   h.update(settings.dump());
   return h.hex();
@@ -173,6 +175,7 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
       req.cube = p.cube;
       req.boundary = options.boundary;
       req.method = options.method;
+      req.lodErrorTexels = options.lodErrorTexels;
       FieldBakeResult r = bakeField(pool, req, [&](size_t n) { bar.add(n); });
       baked.push_back({std::move(p), std::move(r)});
     }

@@ -32,6 +32,7 @@ struct BakeOptions {
   gl::Backend backend = gl::Backend::Auto;
   int threads = 1;
   Method method = Method::Naive;
+  double lodErrorTexels = 0.5;  // raster: simplified meshes where their error stays under this
   Boundary boundary = Boundary::Fade;
   bool progressBar = false;
 };

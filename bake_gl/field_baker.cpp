@@ -5,20 +5,26 @@
 
 #include "bake_gl/field_fixup.h"
 #include "bake_gl/naive_renderer.h"
+#include "bake_gl/raster_renderer.h"
+#include "bake_gl/raycast_renderer.h"
 
 namespace aof::bake {
 
 std::string_view toString(Method m) {
   switch (m) {
+    case Method::Raster: return "raster";
     case Method::Naive: return "naive";
+    case Method::Raycast: return "raycast";
   }
-  return "naive";
+  return "raster";
 }
 
-std::string methodNames() { return "naive"; }
+std::string methodNames() { return "raster, naive, raycast"; }
 
 std::optional<Method> parseMethod(std::string_view s) {
+  if (s == "raster") return Method::Raster;
   if (s == "naive") return Method::Naive;
+  if (s == "raycast") return Method::Raycast;
   return std::nullopt;
 }
 
@@ -47,7 +53,12 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req, const
   std::mutex progressMutex;
   pool.run([&](gl::Context& ctx, int) {
     ctx.makeCurrent();
-    std::unique_ptr<ConeRenderer> renderer = makeNaiveRenderer(ctx, *req.object, req.cube);
+    std::unique_ptr<ConeRenderer> renderer;
+    switch (req.method) {
+      case Method::Naive: renderer = makeNaiveRenderer(ctx, *req.object, req.cube); break;
+      case Method::Raster: renderer = makeRasterRenderer(ctx, *req.object, req.cube, req.lodErrorTexels); break;
+      case Method::Raycast: renderer = makeRaycastRenderer(*req.object, req.cube); break;
+    }
     for (;;) {
       if (cancel && cancel->load()) throw Cancelled();
       const size_t begin = next.fetch_add(kChunk);

@@ -13,7 +13,7 @@
 
 namespace aof::bake {
 
-enum class Method { Naive };
+enum class Method { Raster, Naive, Raycast };
 std::string_view toString(Method m);
 std::optional<Method> parseMethod(std::string_view s);
 std::string methodNames();  // "naive, raster, ..." for help and error messages
@@ -25,6 +25,7 @@ struct FieldBakeRequest {
   int cube = 32;
   Boundary boundary = Boundary::Fade;
   Method method = Method::Naive;
+  double lodErrorTexels = 0.5;  // raster: coarser meshes where their error stays under this
 };
 
 struct FieldBakeResult {

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "base/error.h"
-#include "measure/ray_scene.h"
+#include "raytrace/ray_scene.h"
 #include "measure/sampling.h"
 
 namespace aof::measure {
@@ -82,7 +82,7 @@ class Tracer {
   int64_t rays_;
   uint64_t seed_;
   Strata strata_;
-  RayScene occluders_;
+  raytrace::RayScene occluders_;
   double sceneDiagonal_;
 };
 

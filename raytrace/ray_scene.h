@@ -1,4 +1,4 @@
-// Occlusion queries against a triangle mesh through Embree: one device and one scene, built
+// Ray queries against a triangle mesh through Embree: one device and one scene, built
 // once (robust traversal, high build quality) and then only read, so any number of threads
 // may query it at the same time.
 #pragma once
@@ -10,7 +10,7 @@
 
 #include "base/triangle_mesh.h"
 
-namespace aof::measure {
+namespace aof::raytrace {
 
 class RayScene {
  public:
@@ -19,6 +19,11 @@ class RayScene {
 
   // True when some triangle (front or back face) is hit at a distance in [tnear, tfar].
   bool occluded(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const;
+
+  enum class Hit { None, FrontFace, BackFace };
+  // The nearest hit along the ray; a back face is one whose counter-clockwise normal points
+  // along the ray (glTF winding: the ray left the inside of closed geometry).
+  Hit nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const;
 
  private:
   struct DeviceRelease {
@@ -32,4 +37,4 @@ class RayScene {
   std::unique_ptr<RTCSceneTy, SceneRelease> scene_;
 };
 
-}  // namespace aof::measure
+}  // namespace aof::raytrace

@@ -1,4 +1,4 @@
-#include "measure/ray_scene.h"
+#include "raytrace/ray_scene.h"
 
 #include <cstring>
 #include <limits>
@@ -6,7 +6,7 @@
 
 #include "base/error.h"
 
-namespace aof::measure {
+namespace aof::raytrace {
 namespace {
 
 std::string errorName(RTCError e) {
@@ -86,4 +86,29 @@ bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, flo
   return ray.tfar == -std::numeric_limits<float>::infinity();  // Embree's mark for "hit"
 }
 
-}  // namespace aof::measure
+RayScene::Hit RayScene::nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = origin.x;
+  rh.ray.org_y = origin.y;
+  rh.ray.org_z = origin.z;
+  rh.ray.tnear = tnear;
+  rh.ray.dir_x = direction.x;
+  rh.ray.dir_y = direction.y;
+  rh.ray.dir_z = direction.z;
+  rh.ray.time = 0.0f;
+  rh.ray.tfar = tfar;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_.get(), &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return Hit::None;
+  // Embree's Ng = (v1 - v0) x (v2 - v0): the counter-clockwise (outward) normal.
+  const float facing = rh.hit.Ng_x * direction.x + rh.hit.Ng_y * direction.y + rh.hit.Ng_z * direction.z;
+  return facing > 0.0f ? Hit::BackFace : Hit::FrontFace;
+}
+
+}  // namespace aof::raytrace

@@ -1,4 +1,4 @@
-#include "measure/ray_scene.h"
+#include "raytrace/ray_scene.h"
 
 #include <limits>
 
@@ -7,7 +7,7 @@
 #include "base/error.h"
 #include "base/shapes.h"
 
-namespace aof::measure {
+namespace aof::raytrace {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -35,4 +35,4 @@ TEST(RayScene, RejectsOutOfRangeIndices) {
 }
 
 }  // namespace
-}  // namespace aof::measure
+}  // namespace aof::raytrace

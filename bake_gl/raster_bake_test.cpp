@@ -1,0 +1,90 @@
+// The raster path against the naive path (the first baker) and the closed form.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "bake_gl/field_baker.h"
+#include "bake_gl/naive_renderer.h"
+#include "bake_gl/raster_renderer.h"
+#include "bake_gl/raycast_renderer.h"
+#include "base/shapes.h"
+
+namespace aof::bake {
+namespace {
+
+std::vector<glm::dvec3> eyesAround(double rmin, double rmax, int count) {
+  std::vector<glm::dvec3> eyes;
+  for (int i = 0; i < count; ++i) {
+    const double t = (i + 0.5) / count;
+    const double d = rmin + (rmax - rmin) * t;
+    const double phi = i * 2.399963, z = 1 - 2 * t;
+    eyes.push_back(d * glm::dvec3(std::sqrt(1 - z * z) * std::cos(phi), z, std::sqrt(1 - z * z) * std::sin(phi)));
+  }
+  return eyes;
+}
+
+TEST(RasterBake, MatchesNaiveWithoutLod) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  const TriangleMesh mesh = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});
+  TriangleMesh both = mesh;
+  both.append(shapes::uvSphere({0.9, 0.5, 0.2}, 0.35, 48, 24), glm::dmat4(1.0));
+  const std::vector<glm::dvec3> eyes = eyesAround(0.2, 3.0, 70);  // some inside the box
+  std::vector<ConeSums> naive(eyes.size()), raster(eyes.size());
+  makeNaiveRenderer(*ctx, both, 24)->render(eyes, naive);
+  makeRasterRenderer(*ctx, both, 24, 0.0)->render(eyes, raster);
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    const Cone a = toCone(naive[i]), b = toCone(raster[i]);
+    EXPECT_NEAR(a.A, b.A, 0.004) << i;
+    if (a.A > 0.01 && !isInterior(naive[i])) EXPECT_GT(glm::dot(a.axis, b.axis), std::cos(1.0 * std::numbers::pi / 180)) << i;
+    EXPECT_EQ(isInterior(naive[i]), isInterior(raster[i])) << i;
+  }
+}
+
+TEST(RaycastBake, MatchesNaive) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh both = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});
+  both.append(shapes::uvSphere({0.9, 0.5, 0.2}, 0.35, 48, 24), glm::dmat4(1.0));
+  const std::vector<glm::dvec3> eyes = eyesAround(0.2, 3.0, 50);
+  std::vector<ConeSums> naive(eyes.size()), rays(eyes.size());
+  makeNaiveRenderer(*ctx, both, 24)->render(eyes, naive);
+  makeRaycastRenderer(both, 24)->render(eyes, rays);
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    EXPECT_NEAR(toCone(naive[i]).A, toCone(rays[i]).A, 0.004) << i;
+    EXPECT_EQ(isInterior(naive[i]), isInterior(rays[i])) << i;
+  }
+}
+
+TEST(RasterBake, SphereClosedFormWithLod) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  const TriangleMesh sphere = shapes::uvSphere({0, 0, 0}, 1.0, 256, 128);
+  RasterStats stats;
+  auto renderer = makeRasterRenderer(*ctx, sphere, 32, 0.5, &stats);
+  const std::vector<glm::dvec3> eyes = eyesAround(1.3, 7.0, 40);
+  std::vector<ConeSums> sums(eyes.size());
+  renderer->render(eyes, sums);
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    const double d = glm::length(eyes[i]);
+    const Cone c = toCone(sums[i]);
+    EXPECT_NEAR(c.A, 1 - std::sqrt(1 - 1 / (d * d)), 0.01) << d;
+    EXPECT_GT(glm::dot(glm::dvec3(c.axis), -eyes[i] / d), std::cos(2.0 * std::numbers::pi / 180)) << d;
+  }
+  // Culling and simplification keep most triangles away from the rasteriser.
+  EXPECT_LT(stats.trianglesSubmitted * 4, stats.trianglesNaive);
+}
+
+TEST(RasterBake, SameResultWhateverTheBatch) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  const TriangleMesh sphere = shapes::uvSphere({0, 0, 0}, 1.0, 64, 32);
+  auto renderer = makeRasterRenderer(*ctx, sphere, 16, 0.5);
+  const std::vector<glm::dvec3> eyes = eyesAround(1.2, 4.0, 40);
+  std::vector<ConeSums> all(eyes.size()), one(1);
+  renderer->render(eyes, all);
+  renderer->render(std::span(eyes).subspan(37, 1), one);
+  // Slot 5 of the second batch vs slot 0 of a batch of one: the atlas tile differs.
+  const Cone a = toCone(all[37]), b = toCone(one[0]);
+  EXPECT_NEAR(a.A, b.A, 1e-3);
+}
+
+}  // namespace
+}  // namespace aof::bake

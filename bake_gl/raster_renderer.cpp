@@ -1,0 +1,286 @@
+#include "bake_gl/raster_renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstring>
+#include <numeric>
+#include <vector>
+
+#include <meshoptimizer.h>
+
+#include "bake_gl/cubemap.h"
+#include "bake_gl/depth_range.h"
+#include "base/error.h"
+#include "gl/objects.h"
+#include "gl/program.h"
+
+namespace aof::bake {
+namespace {
+
+constexpr int kSlots = 32;               // voxels per draw (the shader holds 64 eyes)
+constexpr size_t kClusterTriangles = 64;
+
+struct AtlasVertex {
+  glm::vec3 position;
+  int32_t code;  // slot * 6 + face
+};
+
+struct Cluster {
+  uint32_t firstIndex, indexCount;
+  glm::dvec3 centre;  // relative to the object's centre
+  double radius;
+};
+
+struct Level {
+  std::vector<uint32_t> indices;  // cluster-ordered
+  std::vector<Cluster> clusters;
+  double absoluteError = 0.0;     // object units
+};
+
+uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
+  v &= 1023u;
+  v = (v | (v << 16)) & 0x030000FFu;
+  v = (v | (v << 8)) & 0x0300F00Fu;
+  v = (v | (v << 4)) & 0x030C30C3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+// Triangles sorted along a Morton curve and cut into runs of 64: compact clusters whose
+// bounding spheres make per-face culling cheap.
+Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint32_t>& indices, double error) {
+  Level level;
+  level.absoluteError = error;
+  const size_t triangles = indices.size() / 3;
+  Box b;
+  for (uint32_t i : indices) b.extend(glm::dvec3(positions[i]));
+  const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
+  std::vector<std::pair<uint32_t, uint32_t>> keyed(triangles);
+  for (size_t t = 0; t < triangles; ++t) {
+    const glm::dvec3 c = (glm::dvec3(positions[indices[3 * t]]) + glm::dvec3(positions[indices[3 * t + 1]]) +
+                          glm::dvec3(positions[indices[3 * t + 2]])) / 3.0;
+    const glm::dvec3 u = glm::clamp((c - b.min) / extent, 0.0, 1.0) * 1023.0;
+    keyed[t] = {spreadBits(static_cast<uint32_t>(u.x)) | (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
+                    (spreadBits(static_cast<uint32_t>(u.z)) << 2),
+                static_cast<uint32_t>(t)};
+  }
+  std::stable_sort(keyed.begin(), keyed.end());
+  for (const auto& [key, t] : keyed)
+    for (int k = 0; k < 3; ++k) level.indices.push_back(indices[3 * t + k]);
+  for (size_t first = 0; first < triangles; first += kClusterTriangles) {
+    const size_t count = std::min(kClusterTriangles, triangles - first);
+    Box cb;
+    for (size_t k = first * 3; k < (first + count) * 3; ++k) cb.extend(glm::dvec3(positions[level.indices[k]]));
+    Cluster c{static_cast<uint32_t>(first * 3), static_cast<uint32_t>(count * 3), cb.center(), 0.0};
+    for (size_t k = first * 3; k < (first + count) * 3; ++k)
+      c.radius = std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
+    level.clusters.push_back(c);
+  }
+  return level;
+}
+
+class RasterRenderer final : public ConeRenderer {
+ public:
+  RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels, RasterStats* stats)
+      : gl_(ctx.api()), n_(cube), lodErrorTexels_(lodErrorTexels), stats_(stats), bounds_(object.bounds()) {
+    origin_ = bounds_.center();
+    localBounds_ = {bounds_.min - origin_, bounds_.max - origin_};
+    positions_.resize(object.positions.size());
+    for (size_t i = 0; i < positions_.size(); ++i) positions_[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
+    vertexCount_ = static_cast<uint32_t>(positions_.size());
+    lastGroup_.assign(vertexCount_, ~0u);
+    localIndex_.assign(vertexCount_, 0);
+    buildLevels(object.indices);
+
+    program_ = gl::buildProgram(ctx, {.vertex = "cube_atlas.vert", .fragment = "cube_coverage.frag"});
+    reduce_ = gl::buildProgram(ctx, {.compute = "cube_reduce.comp"});
+    atlasW_ = 6 * n_;
+    atlasH_ = kSlots * n_;
+    if (atlasH_ > 16384) throw Error("raster bake: cubemap size too large for the atlas");
+
+    vertexBuffer_ = gl::Buffer(gl_);
+    CubemapTable table(n_);
+    std::vector<float> weights(static_cast<size_t>(n_) * n_);
+    for (int j = 0; j < n_; ++j)
+      for (int i = 0; i < n_; ++i) weights[static_cast<size_t>(j) * n_ + i] = static_cast<float>(table.solidAngle(i, j));
+    weightBuffer_ = gl::Buffer(gl_);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, weightBuffer_.id());
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(weights.size() * 4), weights.data(), GL_STATIC_DRAW);
+    sumBuffer_ = gl::Buffer(gl_);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, kSlots * 2 * 16, nullptr, GL_DYNAMIC_READ);
+
+    vao_ = gl::VertexArray(gl_);
+    indexBuffer_ = gl::Buffer(gl_);
+    gl_.BindVertexArray(vao_.id());
+    gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
+    gl_.EnableVertexAttribArray(0);
+    gl_.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(AtlasVertex), nullptr);
+    gl_.EnableVertexAttribArray(1);
+    gl_.VertexAttribIPointer(1, 1, GL_INT, sizeof(AtlasVertex), reinterpret_cast<void*>(offsetof(AtlasVertex, code)));
+    gl_.BindVertexArray(0);
+    atlas_ = gl::Texture(gl_);
+    gl_.BindTexture(GL_TEXTURE_2D, atlas_.id());
+    gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, atlasW_, atlasH_);
+    gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    depth_ = gl::Renderbuffer(gl_);
+    gl_.BindRenderbuffer(GL_RENDERBUFFER, depth_.id());
+    gl_.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT32F, atlasW_, atlasH_);
+    fbo_ = gl::Framebuffer(gl_);
+    gl_.BindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
+    gl_.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, atlas_.id(), 0);
+    gl_.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_.id());
+    if (gl_.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+      throw Error("raster bake: the atlas framebuffer is incomplete");
+    gl::checkError(gl_, "raster bake setup");
+  }
+
+  void render(std::span<const glm::dvec3> centres, std::span<ConeSums> out) override {
+    for (size_t first = 0; first < centres.size(); first += kSlots) {
+      const size_t count = std::min<size_t>(kSlots, centres.size() - first);
+      renderBatch(centres.subspan(first, count), out.subspan(first, count));
+    }
+  }
+
+ private:
+  void buildLevels(const std::vector<uint32_t>& indices) {
+    levels_.push_back(clusterise(positions_, indices, 0.0));
+    if (lodErrorTexels_ <= 0.0 || indices.size() < 3 * 512) return;
+    const float scale = meshopt_simplifyScale(&positions_[0].x, positions_.size(), sizeof(glm::vec3));
+    for (float relative : {0.002f, 0.005f, 0.01f, 0.02f, 0.04f}) {
+      std::vector<uint32_t> simplified(indices.size());
+      float achieved = 0.0f;
+      const size_t n = meshopt_simplify(simplified.data(), indices.data(), indices.size(), &positions_[0].x,
+                                        positions_.size(), sizeof(glm::vec3), 0, relative, 0, &achieved);
+      simplified.resize(n);
+      if (n == 0 || n > levels_.back().indices.size() * 7 / 10) continue;  // keep only real reductions
+      levels_.push_back(clusterise(positions_, simplified, static_cast<double>(achieved) * scale));
+    }
+  }
+
+  const Level& levelFor(const glm::dvec3& eye) const {
+    const glm::dvec3 nearest = glm::clamp(eye, localBounds_.min, localBounds_.max);
+    const double distance = glm::length(eye - nearest);
+    // The smallest texel of an N x N face (at its corners) subtends about (2 / N) / 3 rad.
+    const double allowed = lodErrorTexels_ * (2.0 / n_) / 3.0 * distance;
+    const Level* best = &levels_[0];
+    for (const Level& l : levels_)
+      if (l.absoluteError <= allowed) best = &l;
+    return *best;
+  }
+
+  void renderBatch(std::span<const glm::dvec3> centres, std::span<ConeSums> out) {
+    const double kSqrt2 = std::sqrt(2.0);
+    indices_.clear();
+    vertices_.clear();
+    std::vector<glm::vec4> eyes(kSlots, glm::vec4(0, 0, 0, 1));
+    for (size_t s = 0; s < centres.size(); ++s) {
+      const glm::dvec3 eye = centres[s] - origin_;
+      eyes[s] = glm::vec4(glm::vec3(eye), static_cast<float>(depthRangeFor(localBounds_, eye).farPlane));
+      const Level& level = levelFor(eye);
+      for (int f = 0; f < 6; ++f) {
+        const CubeFace& face = cubeFaces()[f];
+        const int32_t code = static_cast<int32_t>(s) * 6 + f;
+        const uint32_t group = groupCounter_++;
+        for (const Cluster& c : level.clusters) {
+          const glm::dvec3 d = c.centre - eye;
+          const double r = c.radius * kSqrt2;
+          const double fw = glm::dot(face.forward, d), rw = glm::dot(face.right, d), uw = glm::dot(face.up, d);
+          const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
+          if (!containsEye && (fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r)) continue;
+          // Each (voxel, face) gets its own compact copy of the vertices it uses, so the draw's
+          // index range stays small (llvmpipe shades index ranges, not just used indices).
+          for (uint32_t k = 0; k < c.indexCount; ++k) {
+            const uint32_t v = level.indices[c.firstIndex + k];
+            if (lastGroup_[v] != group) {
+              lastGroup_[v] = group;
+              localIndex_[v] = static_cast<uint32_t>(vertices_.size());
+              vertices_.push_back({positions_[v], code});
+            }
+            indices_.push_back(localIndex_[v]);
+          }
+        }
+      }
+      if (stats_) stats_->trianglesNaive += 6 * levels_[0].indices.size() / 3;
+    }
+    if (stats_) stats_->trianglesSubmitted += indices_.size() / 3;
+
+    gl_.BindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
+    gl_.Viewport(0, 0, atlasW_, atlasH_);
+    gl_.ClearColor(0, 0, 0, 0);
+    gl_.ClearDepthf(1.0f);
+    gl_.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    if (!indices_.empty()) {
+      gl_.UseProgram(program_.id());
+      gl_.Uniform1i(gl_.GetUniformLocation(program_.id(), "tileSize"), n_);
+      gl_.Uniform2f(gl_.GetUniformLocation(program_.id(), "atlasSize"), static_cast<float>(atlasW_), static_cast<float>(atlasH_));
+      gl_.Uniform4fv(gl_.GetUniformLocation(program_.id(), "eyes"), kSlots, &eyes[0].x);
+      gl_.BindVertexArray(vao_.id());
+      gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
+      gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices_.size() * sizeof(AtlasVertex)), vertices_.data(),
+                     GL_STREAM_DRAW);
+      gl_.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indexBuffer_.id());
+      gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices_.size() * 4), indices_.data(), GL_STREAM_DRAW);
+      gl_.Enable(GL_DEPTH_TEST);
+      gl_.DepthFunc(GL_LESS);
+      gl_.Disable(GL_CULL_FACE);
+      gl_.FrontFace(GL_CCW);
+      for (int k = 0; k < 4; ++k) gl_.Enable(GL_CLIP_DISTANCE0_EXT + k);
+      gl_.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(indices_.size()), GL_UNSIGNED_INT, nullptr);
+      for (int k = 0; k < 4; ++k) gl_.Disable(GL_CLIP_DISTANCE0_EXT + k);
+    }
+    gl_.UseProgram(reduce_.id());
+    gl_.ActiveTexture(GL_TEXTURE0);
+    gl_.BindTexture(GL_TEXTURE_2D, atlas_.id());
+    gl_.Uniform1i(gl_.GetUniformLocation(reduce_.id(), "atlas"), 0);
+    gl_.Uniform1i(gl_.GetUniformLocation(reduce_.id(), "tileSize"), n_);
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, weightBuffer_.id());
+    gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, sumBuffer_.id());
+    gl_.DispatchCompute(static_cast<GLuint>(centres.size()), 1, 1);
+    gl_.MemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT);
+    gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
+    const auto* sums = static_cast<const float*>(
+        gl_.MapBufferRange(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(centres.size() * 32), GL_MAP_READ_BIT));
+    if (!sums) throw Error("raster bake: cannot map the reduction buffer");
+    for (size_t s = 0; s < centres.size(); ++s) {
+      const float* v = sums + 8 * s;
+      out[s].weightedDirection = glm::dvec3(v[0], v[1], v[2]);
+      out[s].covered = v[3];
+      out[s].backFacing = v[4];
+    }
+    gl_.UnmapBuffer(GL_SHADER_STORAGE_BUFFER);
+    gl::checkError(gl_, "raster bake");
+  }
+
+  const gl::Api& gl_;
+  int n_;
+  double lodErrorTexels_;
+  RasterStats* stats_;
+  Box bounds_, localBounds_;
+  glm::dvec3 origin_;
+  std::vector<glm::vec3> positions_;
+  uint32_t vertexCount_ = 0;
+  std::vector<Level> levels_;
+  std::vector<uint32_t> indices_;
+  std::vector<AtlasVertex> vertices_;
+  std::vector<uint32_t> lastGroup_, localIndex_;
+  uint32_t groupCounter_ = 0;
+  int atlasW_ = 0, atlasH_ = 0;
+  gl::Program program_, reduce_;
+  gl::Buffer vertexBuffer_, weightBuffer_, sumBuffer_, indexBuffer_;
+  gl::VertexArray vao_;
+  gl::Texture atlas_;
+  gl::Renderbuffer depth_;
+  gl::Framebuffer fbo_;
+};
+
+}  // namespace
+
+std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube,
+                                                 double lodErrorTexels, RasterStats* stats) {
+  return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats);
+}
+
+}  // namespace aof::bake
