@@ -67,7 +67,7 @@ double fieldOcclusion(const FieldInstance& f, const glm::dvec3& p, const glm::dv
     // The normal as a displacement in voxel units: k voxels along it, whatever the scale.
     const glm::dvec3 v = (glm::dmat3(f.objectFromWorld) * n) / voxel;
     const double len = glm::length(v);
-    if (len > 0.0) g += s.normalOffset * v / len;
+    if (len > 0.0 && std::isfinite(len)) g += s.normalOffset * v / len;  // a non-finite normal gets no offset
   }
   const ConeSample c = sampleField(f, g);
   const glm::dvec3 axisWorld = glm::dmat3(f.worldFromObject) * c.axis;

@@ -15,6 +15,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/field.h"
+#include "base/gbuffer.h"
 
 namespace aof {
 
@@ -54,6 +55,7 @@ void writeFieldExr(const FieldVolume& f, const std::filesystem::path& path) {
 }
 
 FieldVolume readFieldExr(const std::filesystem::path& path) {
+  checkExrHeader(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();

@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <limits>
 
 #include <stb/stb_image_write.h>
@@ -58,6 +60,61 @@ void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::Fra
 
 }  // namespace
 
+void checkExrHeader(const std::filesystem::path& path) {
+  auto bad = [&](const std::string& what) { return Error(path.string() + ": not a valid EXR file: " + what); };
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path.string() + ": cannot open file (" + std::strerror(errno) + ")");
+  std::error_code ec;
+  const uint64_t fileSize = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(path.string() + ": cannot read its size");
+  unsigned char head[8];
+  if (!in.read(reinterpret_cast<char*>(head), 8)) throw bad("shorter than its header");
+  if (head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01) throw bad("bad magic number");
+  const bool multipart = (head[5] & 0x10) != 0;  // version flags: bit 12 = multi-part
+  uint64_t pos = 8;
+  auto readString = [&](std::string& s) {  // NUL-terminated, at most 255 characters
+    s.clear();
+    for (char c; in.get(c);) {
+      ++pos;
+      if (c == '\0') return;
+      if (s.size() >= 255) throw bad("an attribute name is too long");
+      s += c;
+    }
+    throw bad("the header is truncated");
+  };
+  for (int part = 0;; ++part) {
+    std::string name, type;
+    int attributes = 0;
+    for (;; ++attributes) {
+      readString(name);
+      if (name.empty()) break;  // the end of this header
+      readString(type);
+      unsigned char sz[4];
+      if (!in.read(reinterpret_cast<char*>(sz), 4)) throw bad("the header is truncated");
+      pos += 4;
+      const int32_t size = static_cast<int32_t>(sz[0] | sz[1] << 8 | sz[2] << 16 | uint32_t{sz[3]} << 24);
+      if (size < 0 || static_cast<uint64_t>(size) > fileSize - pos)
+        throw bad("attribute '" + name + "' claims " + std::to_string(size) + " bytes, more than the file holds");
+      if (name == "dataWindow") {
+        if (type != "box2i" || size != 16) throw bad("the data window is not a box2i");
+        int32_t v[4];
+        if (!in.read(reinterpret_cast<char*>(v), 16)) throw bad("the header is truncated");
+        const int64_t w = int64_t{v[2]} - v[0] + 1, h = int64_t{v[3]} - v[1] + 1;
+        if (w < 1 || h < 1) throw bad("the data window is empty");
+        if (w * h > kMaxExrPixels)
+          throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) + ", larger than " +
+                    std::to_string(kMaxExrPixels) + " pixels");
+      } else {
+        in.seekg(size, std::ios::cur);
+      }
+      pos += static_cast<uint64_t>(size);
+    }
+    if (!multipart) break;
+    if (attributes == 0) break;  // an empty header ends a multi-part file's header list
+    if (part > 1024) throw bad("too many parts");
+  }
+}
+
 void GBuffer::write(const std::filesystem::path& path) const {
   const int w = width(), h = height();
   Imf::Header header(w, h);
@@ -93,6 +150,7 @@ void GBuffer::write(const std::filesystem::path& path) const {
 }
 
 GBuffer GBuffer::read(const std::filesystem::path& path) {
+  checkExrHeader(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();
@@ -174,6 +232,7 @@ void AoImage::writePng(const std::filesystem::path& path) const {
 }
 
 AoImage AoImage::read(const std::filesystem::path& path) {
+  checkExrHeader(path);
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();

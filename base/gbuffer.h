@@ -14,6 +14,14 @@ namespace aof {
 
 inline constexpr uint32_t kBackground = 0xFFFFFFFFu;
 inline constexpr int kGBufferVersion = 1;
+// The largest image (in pixels) the EXR readers accept: 8192 x 4096.
+inline constexpr int64_t kMaxExrPixels = int64_t{1} << 25;
+
+// Checks an EXR file's header before OpenEXR reads it: throws aof::Error when an attribute
+// claims more bytes than the file holds (OpenEXR would allocate what it claims: a 700-byte
+// file made it allocate gigabytes, found by tests/fuzz/fuzz_field_exr) or when the data window
+// is empty or larger than kMaxExrPixels.  Every EXR reader of the project calls it.
+void checkExrHeader(const std::filesystem::path& path);
 
 struct GBuffer {
   Camera camera;

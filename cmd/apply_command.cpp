@@ -2,12 +2,17 @@
 #include <chrono>
 #include <cstdio>
 
+#include <nlohmann/json.hpp>
+
 #include "apply/engine.h"
+#include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/gbuffer.h"
 #include "base/scene.h"
 #include "cmd/commands.h"
 #include "gl/context.h"
+#include "spu_sim/spu_engine.h"
+#include "spu_sim/trace_json.h"
 
 namespace aof::cmd {
 
@@ -17,6 +22,9 @@ Action addApplyCommand(CLI::App& app) {
         format = "rgba8", gl = "auto";
     double normalOffset = 0.5;
     int bench = 0;
+    int spus = 6, tile = 64, lsKib = 256;
+    std::string trace, stats;
+    bool countCycles = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand("apply", "Apply baked AO fields to a G-buffer");
@@ -25,14 +33,23 @@ Action addApplyCommand(CLI::App& app) {
   c->add_option("--fields", a->fields, "Directory written by aofield bake")->required();
   c->add_option("-o,--output", a->out, "Output AO EXR (channel AO, 1 = unoccluded)")->required();
   c->add_option("--png", a->png, "Also write an 8-bit PNG");
-  c->add_option("--engine", a->engine, "reference or gl")->capture_default_str();
+  c->add_option("--engine", a->engine, "reference, gl or spu (simulated PS3 SPUs)")->capture_default_str();
   c->add_option("--model", a->model, "Occlusion model: cone or cap")->capture_default_str();
   c->add_option("--normal-offset", a->normalOffset, "Lookup offset along the normal, in voxels")->capture_default_str();
   c->add_option("--offset-scope", a->scope, "Offset pixels of the field's own object (self) or all")->capture_default_str();
   c->add_option("--field-format", a->format, "rgba8 (runtime .aofield) or float (.aofield.exr)")->capture_default_str();
   c->add_option("--gl", a->gl, "GL backend for --engine gl: auto, egl or osmesa")->capture_default_str();
   c->add_option("--bench", a->bench, "Run the apply N times after a warm-up and print its timing");
-  return [a]() {
+  // --engine spu (docs/spu-engine.md).
+  std::vector<CLI::Option*> spuOptions = {
+      c->add_option("--spus", a->spus, "spu: simulated SPUs taking tile jobs (1..64)")->capture_default_str(),
+      c->add_option("--tile", a->tile, "spu: tile size in pixels (a multiple of 4 in 8..256)")->capture_default_str(),
+      c->add_option("--ls-kib", a->lsKib, "spu: local store per SPU in KiB (32 of it are code and stack)")
+          ->capture_default_str(),
+      c->add_option("--trace", a->trace, "spu: write the frame's simulated timeline (Chrome trace JSON)"),
+      c->add_option("--stats", a->stats, "spu: write per-job and frame statistics (JSON)"),
+      c->add_flag("--count-cycles", a->countCycles, "spu: count every job's cycles instead of the per-loop model")};
+  return [a, spuOptions]() {
     apply::ApplySettings s;
     auto model = apply::parseModel(a->model);
     if (!model) throw Error("--model '" + a->model + "': expected cone or cap");
@@ -47,7 +64,26 @@ Action addApplyCommand(CLI::App& app) {
       throw Error("--normal-offset must be a finite number of voxels in [-16, 16]");
     s.normalOffset = a->normalOffset;
     if (a->bench < 0 || a->bench > 100000) throw Error("--bench must be between 0 and 100000");
-    if (a->engine != "reference" && a->engine != "gl") throw Error("--engine '" + a->engine + "': expected reference or gl");
+    if (a->engine != "reference" && a->engine != "gl" && a->engine != "spu")
+      throw Error("--engine '" + a->engine + "': expected reference, gl or spu");
+    spu::SpuEngineOptions spuOptionValues;
+    if (a->engine == "spu") {
+      if (s.format != apply::FieldFormat::Rgba8)
+        throw Error("--engine spu applies only --field-format rgba8: the SPU jobs DMA the runtime .aofield RGBA8 textures");
+      if (a->spus < 1 || a->spus > 64) throw Error("--spus must be between 1 and 64, got " + std::to_string(a->spus));
+      if (a->tile < 8 || a->tile > 256 || a->tile % 4 != 0)
+        throw Error("--tile must be a multiple of 4 between 8 and 256, got " + std::to_string(a->tile));
+      if (a->lsKib <= 32 || a->lsKib > 65536)
+        throw Error("--ls-kib must be above the 32 KiB code-and-stack reserve and at most 65536, got " +
+                    std::to_string(a->lsKib));
+      spuOptionValues.spus = static_cast<uint32_t>(a->spus);
+      spuOptionValues.tile = static_cast<uint32_t>(a->tile);
+      spuOptionValues.lsKib = static_cast<uint32_t>(a->lsKib);
+      spuOptionValues.countCycles = a->countCycles;
+    } else {
+      for (const CLI::Option* o : spuOptions)
+        if (o->count() > 0) throw Error(o->get_name() + " applies only to --engine spu");
+    }
     auto backend = gl::parseBackend(a->gl);
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
 
@@ -60,14 +96,21 @@ Action addApplyCommand(CLI::App& app) {
 
     std::unique_ptr<gl::Context> ctx;
     std::unique_ptr<apply::Engine> engine;
+    spu::SpuEngine* spuEngine = nullptr;
     if (a->engine == "gl") {
       ctx = gl::createContext(*backend);
       engine = apply::makeGlEngine(*ctx);
+    } else if (a->engine == "spu") {
+      auto e = spu::makeSpuEngine(spuOptionValues);
+      spuEngine = e.get();
+      engine = std::move(e);
     } else {
       engine = apply::makeReferenceEngine();
     }
     engine->prepare(g, fields, s);
+    const auto applyStart = std::chrono::steady_clock::now();
     AoImage ao = engine->run();
+    const double applyMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - applyStart).count();
     if (a->bench > 0) {
       std::vector<double> ms;
       for (int i = 0; i < a->bench; ++i) {
@@ -83,6 +126,14 @@ Action addApplyCommand(CLI::App& app) {
     }
     ao.write(a->out);
     if (!a->png.empty()) ao.writePng(a->png);
+    if (spuEngine) {
+      if (!a->trace.empty()) writeFileAtomically(a->trace, spu::chromeTrace(spuEngine->timeline()).dump());
+      if (!a->stats.empty()) writeFileAtomically(a->stats, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+      const spu::SpuFrameStats& st = spuEngine->stats();
+      std::printf("spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA wait %.1f%%, "
+                  "host apply %.1f ms\n",
+                  st.frameMs, st.spus, st.clockHz / 1e9, 100 * st.utilisation, 100 * st.dmaWaitShare, applyMs);
+    }
     return 0;
   };
 }

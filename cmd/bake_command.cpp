@@ -1,11 +1,18 @@
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 
 #include "bake_gl/bake_scene.h"
 #include "bake_gl/progress.h"
+#include "base/atomic_file.h"
 #include "base/error.h"
 #include "cmd/cli_util.h"
 #include "cmd/commands.h"
+#include "server/auth.h"
+#include "server/local_bake.h"
+#include "server/remote_bake.h"
+#include "server/shard.h"
+#include "server/shard_merge.h"
 
 namespace aof::cmd {
 
@@ -19,29 +26,103 @@ struct BakeArgs {
   std::optional<double> padding;
   std::string gl = "auto";
   int threads = 1;
-  std::string method = "naive";
-  std::string boundary = "fade";
+  std::string method{bake::toString(bake::BakeOptions{}.method)};  // the server's defaults too
+  std::string boundary{toString(bake::BakeOptions{}.boundary)};
   bool quiet = false;
   bool json = false;
+  std::string server;
+  std::string tokenFile;
+  std::string shard;
+  std::vector<std::string> merge;
 };
+
+// The same files a local bake writes, from the server's verified bytes; the manifest last.
+bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
+                                  const bake::BakeOptions& o, const nlohmann::json& extraSettings) {
+  std::error_code ec;
+  std::filesystem::create_directories(o.outDir, ec);
+  if (ec)
+    throw Error(o.outDir.string() + ": cannot create output directory (" + ec.message() + ")");
+  for (const auto& [name, bytes] : remote.files)
+    writeFileAtomically(o.outDir / name, std::string_view(bytes));
+  Manifest manifest;
+  manifest.toolVersion = toolVersion();
+  manifest.inputFile = scene.displayName();
+  manifest.inputHash = scene.contentHash();
+  manifest.settings = bake::bakeSettingsJson(o);
+  manifest.settings["gl_context"] = remote.glDescription;
+  manifest.settings.update(extraSettings);
+  manifest.entries = remote.entries;
+  manifest.write(o.outDir / "manifest.json");
+  bake::BakeSummary summary;
+  summary.entries = std::move(remote.entries);
+  summary.voxels = remote.voxels;
+  summary.glDescription = remote.glDescription;
+  return summary;
+}
+
 }  // namespace
 
 Action addBakeCommand(CLI::App& app) {
   auto args = std::make_shared<BakeArgs>();
   CLI::App* c = app.add_subcommand("bake", "Bake the AO fields of a glTF scene's objects");
-  c->add_option("scene", args->scene, "glTF 2.0 scene (.gltf or .glb)")->required();
+  c->add_option("scene", args->scene, "glTF 2.0 scene (.gltf or .glb); not with --merge");
   c->add_option("-o,--output", args->out, "Output directory")->capture_default_str();
-  c->add_option("--object", args->objects, "Bake this node (by name) instead of the extras.aofield nodes; repeatable");
+  c->add_option("--object", args->objects,
+                "Bake this node (by name) instead of the extras.aofield nodes; repeatable");
   c->add_option("--res", args->res, "Voxel resolution X,Y,Z (overrides extras.aofield.res)");
   c->add_option("--cube", args->cube, "Cubemap face size in texels (default 32)");
-  c->add_option("--padding", args->padding, "Box margin on every side, object units (overrides extras)");
+  c->add_option("--padding", args->padding,
+                "Box margin on every side, object units (overrides extras)");
   c->add_option("--gl", args->gl, "GL backend: auto, egl or osmesa")->capture_default_str();
-  c->add_option("--threads", args->threads, "Worker threads, each with its own GL context")->capture_default_str();
-  c->add_option("--method", args->method, "Bake method: " + bake::methodNames())->capture_default_str();
-  c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")->capture_default_str();
+  c->add_option("--threads", args->threads, "Worker threads, each with its own GL context")
+      ->capture_default_str();
+  c->add_option("--method", args->method, "Bake method: " + bake::methodNames())
+      ->capture_default_str();
+  c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")
+      ->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress bar or messages");
   c->add_flag("--json", args->json, "Print a JSON summary on stdout");
-  return [args]() {
+  c->add_option("--server", args->server,
+                "Bake on an aofield serve at this URL (http://HOST:PORT) instead of locally");
+  c->add_option("--token-file", args->tokenFile,
+                "With --server: file holding the server's bearer token");
+  c->add_option("--shard", args->shard,
+                "Bake only share K of N of the objects (K in 1..N; the same deal on every "
+                "machine), for --merge");
+  c->add_option("--merge", args->merge,
+                "Join the output directories of all N shards into -o (no scene)")
+      ->expected(1, -1);
+  return [args, c]() {
+    const bool explicitGl = c->count("--gl") > 0 || c->count("--threads") > 0;
+    if (!args->merge.empty()) {
+      if (!args->scene.empty() || !args->server.empty() || !args->shard.empty() ||
+          !args->objects.empty() || !args->res.empty() || args->cube || args->padding ||
+          explicitGl || c->count("--method") || c->count("--boundary"))
+        throw Error(
+            "--merge joins finished shard directories; it takes no scene and no bake options");
+      const server::MergeSummary m = server::mergeShards(
+          std::vector<std::filesystem::path>(args->merge.begin(), args->merge.end()), args->out);
+      if (args->json)
+        std::cout << nlohmann::json{{"shards", m.shards},
+                                    {"objects", m.objects},
+                                    {"files", m.files}}
+                         .dump(2)
+                  << "\n";
+      else if (!args->quiet)
+        std::printf("merged %zu shard(s): %zu field(s) in %s (manifest.json)\n", m.shards,
+                    m.objects, args->out.c_str());
+      return 0;
+    }
+    if (args->scene.empty())
+      throw Error("bake: a scene is required (or --merge DIR... to join shards)");
+    if (!args->tokenFile.empty() && args->server.empty())
+      throw Error("--token-file goes with --server");
+    if (!args->server.empty() && explicitGl)
+      throw Error(
+          "--gl and --threads choose this machine's GL; with --server the server's --gl and "
+          "--workers apply");
+
     bake::BakeOptions o;
     o.outDir = args->out;
     o.objects = args->objects;
@@ -51,32 +132,76 @@ Action addBakeCommand(CLI::App& app) {
     auto backend = gl::parseBackend(args->gl);
     if (!backend) throw Error("--gl '" + args->gl + "': expected auto, egl or osmesa");
     o.backend = *backend;
-    if (args->threads < 1 || args->threads > 256) throw Error("--threads must be between 1 and 256");
+    if (args->threads < 1 || args->threads > 256)
+      throw Error("--threads must be between 1 and 256");
     o.threads = args->threads;
     auto method = bake::parseMethod(args->method);
-    if (!method) throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
+    if (!method)
+      throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
     o.method = *method;
     auto boundary = parseBoundary(args->boundary);
     if (!boundary) throw Error("--boundary '" + args->boundary + "': expected fade, max or none");
     o.boundary = *boundary;
     o.progressBar = !args->quiet && bake::stderrIsTerminal();
+    std::optional<server::Shard> shard;
+    if (!args->shard.empty()) shard = server::parseShard(args->shard);
 
     const Scene scene = Scene::load(args->scene);
-    const bake::BakeSummary summary = bake::bakeScene(scene, o);
-    if (summary.entries.empty()) {
+    bake::BakeSummary summary;
+    size_t fromCache = 0;
+    if (args->server.empty() && !shard) {
+      summary = bake::bakeScene(scene, o);
+    } else {
+      const auto start = std::chrono::steady_clock::now();
+      const std::vector<bake::ObjectPlan> all = bake::planBake(scene, o);
+      std::vector<bake::ObjectPlan> plans = all;
+      nlohmann::json extra = nlohmann::json::object();
+      if (shard) {
+        extra["shard"] = server::shardJson(*shard, all);
+        plans = server::shareOf(all, *shard);
+      }
+      if (!args->server.empty()) {
+        if (!plans.empty() || shard) {
+          server::RemoteOptions remote{args->server, std::nullopt, o.progressBar};
+          if (!args->tokenFile.empty()) remote.token = server::readTokenFile(args->tokenFile);
+          server::RemoteBake r =
+              plans.empty() ? server::RemoteBake{} : server::bakeRemotely(scene, plans, o, remote);
+          fromCache = r.fromCache;
+          summary = writeRemoteBake(scene, std::move(r), o, extra);
+        }
+      } else {
+        summary = server::bakeShareLocally(scene, all, plans, *shard, o);
+      }
+      summary.seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+    nlohmann::json report = summary.toJson();
+    if (!args->server.empty()) {
+      report["server"] = args->server;
+      report["from_cache"] = fromCache;
+    }
+    if (shard) report["shard"] = args->shard;
+    if (summary.entries.empty() && !shard) {
       if (!args->quiet)
-        std::fprintf(stderr, "aofield bake: %s: no node carries extras.aofield and no --object was given; nothing baked\n",
+        std::fprintf(stderr,
+                     "aofield bake: %s: no node carries extras.aofield and no --object was given; "
+                     "nothing baked\n",
                      args->scene.c_str());
-      if (args->json) std::cout << summary.toJson().dump(2) << "\n";
+      if (args->json) std::cout << report.dump(2) << "\n";
       return 0;
     }
     if (args->json) {
-      std::cout << summary.toJson().dump(2) << "\n";
+      std::cout << report.dump(2) << "\n";
     } else if (!args->quiet) {
-      std::printf("baked %zu field(s), %zu voxels in %.2f s (%.0f voxels/s) with %s\n", summary.entries.size(),
-                  summary.voxels, summary.seconds, summary.seconds > 0 ? summary.voxels / summary.seconds : 0.0,
-                  summary.glDescription.c_str());
-      std::printf("outputs in %s (manifest.json)\n", o.outDir.string().c_str());
+      std::printf(
+          "baked %zu field(s), %zu voxels in %.2f s (%.0f voxels/s) with %s",
+          summary.entries.size(), summary.voxels, summary.seconds,
+          summary.seconds > 0 ? summary.voxels / summary.seconds : 0.0,
+          summary.glDescription.empty() ? "no GL (empty share)" : summary.glDescription.c_str());
+      if (!args->server.empty())
+        std::printf(" on %s (%zu from its cache)", args->server.c_str(), fromCache);
+      if (shard) std::printf(" [shard %s]", args->shard.c_str());
+      std::printf("\noutputs in %s (manifest.json)\n", o.outDir.string().c_str());
     }
     return 0;
   };

@@ -16,5 +16,6 @@ Action addApplyCommand(CLI::App& app);
 Action addTruthCommand(CLI::App& app);
 Action addCompareCommand(CLI::App& app);
 Action addReportCommand(CLI::App& app);
+Action addServeCommand(CLI::App& app);
 
 }  // namespace aof::cmd

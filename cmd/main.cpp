@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   add(aof::cmd::addTruthCommand);
   add(aof::cmd::addCompareCommand);
   add(aof::cmd::addReportCommand);
+  add(aof::cmd::addServeCommand);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

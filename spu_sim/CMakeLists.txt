@@ -8,11 +8,15 @@ endif()
 add_library(aofield_spu_core STATIC
   dma.cpp
   job_trace.cpp
+  kernel_costs.cpp
   local_store.cpp
   main_memory.cpp
   memory_bus.cpp
+  receiver_classes.cpp
   simd_counting.cpp
   simd_native.cpp
+  spu_stats.cpp
+  tile_job.cpp
   timeline.cpp
   timing.cpp
   trace_json.cpp
@@ -33,3 +37,19 @@ add_executable(spu_core_tests ${spu_core_test_sources})
 target_compile_options(spu_core_tests PRIVATE -Wall -Wextra)
 target_link_libraries(spu_core_tests PRIVATE aofield_spu_core GTest::gtest_main)
 gtest_discover_tests(spu_core_tests TEST_PREFIX "spu_core.")
+
+# The SPU apply engine on top of the core: needs the project's apply library (GBuffer,
+# FieldSet, the Engine interface), so it exists only inside the project.
+if(TARGET aofield_apply)
+  add_library(aofield_spu STATIC frame_memory.cpp spu_engine.cpp)
+  target_compile_options(aofield_spu PRIVATE -Wall -Wextra)
+  target_link_libraries(aofield_spu PUBLIC aofield_spu_core aofield_apply)
+
+  # Engine tests bake fields and render G-buffers with GL, like apply/engines_test.cpp.
+  file(GLOB spu_engine_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine_tests/*.cpp)
+  add_executable(spu_engine_tests ${spu_engine_test_sources})
+  target_compile_options(spu_engine_tests PRIVATE -Wall -Wextra)
+  target_link_libraries(spu_engine_tests PRIVATE aofield_spu aofield_bake aofield_gbuffer GTest::gtest_main)
+  target_compile_definitions(spu_engine_tests PRIVATE AOFIELD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(spu_engine_tests TEST_PREFIX "spu_engine." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endif()

@@ -1,0 +1,239 @@
+#include "server/field_cache.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "base/atomic_file.h"
+#include "base/error.h"
+#include "base/hash.h"
+
+namespace aof::server {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kEntryFile = "entry.json";
+
+std::string randomTag() {
+  std::random_device rd;
+  std::stringstream ss;
+  ss << std::hex << rd() << rd();
+  return ss.str();
+}
+
+void removeQuietly(const fs::path& p) {
+  std::error_code ec;
+  fs::remove_all(p, ec);
+}
+
+void syncDirectory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+bool isBakeKey(const std::string& s) {
+  if (s.size() != 64) return false;
+  for (char c : s)
+    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  return true;
+}
+
+FieldCache::FieldCache(fs::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) throw Error(dir_.string() + ": cannot create the cache directory (" + ec.message() + ")");
+  removeQuietly(dir_ / ".staging");
+  removeQuietly(dir_ / ".trash");
+  fs::create_directories(dir_ / ".staging");
+  for (const fs::directory_entry& shard : fs::directory_iterator(dir_)) {
+    if (!shard.is_directory() || shard.path().filename().string().size() != 2) continue;
+    for (const fs::directory_entry& entry : fs::directory_iterator(shard.path())) {
+      const std::string key = entry.path().filename().string();
+      if (isBakeKey(key) && key.compare(0, 2, shard.path().filename().string()) == 0 &&
+          fs::exists(entry.path() / kEntryFile))
+        keys_.insert(key);
+      else
+        removeQuietly(entry.path());  // not an entry this server wrote
+    }
+  }
+}
+
+size_t FieldCache::size() const {
+  std::lock_guard lock(mutex_);
+  return keys_.size();
+}
+
+fs::path FieldCache::entryDir(const std::string& key) const {
+  return dir_ / key.substr(0, 2) / key;
+}
+
+std::optional<FieldCache::FileState> FieldCache::fileState(const fs::path& p) const {
+  struct stat st {};
+  if (::stat(p.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return std::nullopt;
+  return FileState{static_cast<uintmax_t>(st.st_size), static_cast<uintmax_t>(st.st_ino),
+                   static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec};
+}
+
+std::optional<CachedField> FieldCache::readEntry(const std::string& key,
+                                                 std::string* problem) const {
+  {
+    std::lock_guard lock(mutex_);
+    if (!keys_.count(key)) return std::nullopt;
+    if (auto it = entries_.find(key); it != entries_.end()) return it->second;
+  }
+  std::ifstream in(entryDir(key) / kEntryFile);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  try {
+    if (j.is_discarded()) throw Error("entry.json is not valid JSON");
+    CachedField f = CachedField::fromJson(j);
+    if (f.key != key) throw Error("entry.json names another key");
+    return f;
+  } catch (const Error& e) {
+    if (problem) *problem = "cache entry " + key + ": " + e.what();
+    return std::nullopt;
+  }
+}
+
+std::optional<CachedField> FieldCache::lookup(const std::string& key, std::string* problem) {
+  std::string why;
+  std::optional<CachedField> f = readEntry(key, &why);
+  if (!f) {
+    if (!why.empty()) {
+      drop(key);
+      if (problem) *problem = why;
+    }
+    return std::nullopt;
+  }
+  std::map<std::string, FileState> states;
+  bool known;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = verified_.find(key);
+    known = it != verified_.end();
+    if (known) states = it->second;
+  }
+  bool same = known;
+  std::map<std::string, FileState> now;
+  for (const auto& [role, name] : f->files) {
+    const auto st = fileState(entryDir(key) / name);
+    if (!st) {
+      drop(key);
+      if (problem) *problem = "cache entry " + key + ": " + name + " is missing";
+      return std::nullopt;
+    }
+    now[name] = *st;
+    if (!known || !states.count(name) || !(states[name] == *st)) same = false;
+  }
+  if (!same) {
+    for (const auto& [role, name] : f->files) {
+      std::string digest;
+      try {
+        digest = sha256File(entryDir(key) / name);
+      } catch (const Error&) {
+      }
+      if (digest != f->sha256.at(name) || now[name].size != f->sizes.at(name)) {
+        drop(key);
+        if (problem)
+          *problem = "cache entry " + key + ": " + name + " does not match its SHA-256 (corrupt)";
+        return std::nullopt;
+      }
+    }
+  }
+  std::lock_guard lock(mutex_);
+  if (!keys_.count(key)) return std::nullopt;  // dropped meanwhile
+  verified_[key] = now;
+  entries_[key] = *f;
+  return f;
+}
+
+CachedField FieldCache::store(const std::string& key, const Scene& scene,
+                              const bake::BakedObject& baked, const bake::BakeOptions& options) {
+  if (auto existing = lookup(key)) return *existing;
+  const fs::path staging = dir_ / ".staging" / (key + "-" + randomTag());
+  fs::create_directories(staging);
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() { removeQuietly(p); }
+  } cleanup{staging};
+
+  bake::BakedObject generic{baked.plan, baked.result};
+  generic.plan.stem = kCachedStem;
+  const ManifestEntry e = bake::writeBakedObject(scene, generic, options, staging);
+  CachedField f;
+  f.key = key;
+  f.files = e.files;
+  f.sha256 = e.sha256;
+  for (const auto& [role, name] : e.files) f.sizes[name] = fs::file_size(staging / name);
+  f.settings = e.settings;
+  f.geometryHash = e.geometryHash;
+  f.triangles = e.triangles;
+  f.bakeSeconds = e.bakeSeconds;
+  writeFileAtomically(staging / kEntryFile, f.toJson().dump(2) + "\n");
+
+  const fs::path target = entryDir(key);
+  if (fs::create_directories(target.parent_path())) syncDirectory(dir_);
+  std::error_code ec;
+  fs::rename(staging, target, ec);
+  if (ec) {
+    if (auto existing = lookup(key))
+      return *existing;  // another bake of the same key got there first
+    throw Error(target.string() + ": cannot move the baked field into the cache (" + ec.message() +
+                ")");
+  }
+  syncDirectory(target.parent_path());
+  std::map<std::string, FileState> states;
+  for (const auto& [role, name] : f.files)
+    if (auto st = fileState(target / name)) states[name] = *st;
+  std::lock_guard lock(mutex_);
+  keys_.insert(key);
+  entries_[key] = f;
+  verified_[key] = states;
+  return f;
+}
+
+std::optional<std::string> FieldCache::readVerified(const std::string& key,
+                                                    const std::string& fileName,
+                                                    std::string* problem) {
+  std::string why;
+  std::optional<CachedField> f = readEntry(key, &why);
+  auto fail = [&](const std::string& message) -> std::optional<std::string> {
+    drop(key);
+    if (problem) *problem = message;
+    return std::nullopt;
+  };
+  if (!f) return fail(why.empty() ? "cache entry " + key + " is missing" : why);
+  auto expected = f->sha256.find(fileName);
+  if (expected == f->sha256.end()) return fail("cache entry " + key + " has no file " + fileName);
+  std::ifstream in(entryDir(key) / fileName, std::ios::binary);
+  if (!in) return fail("cache entry " + key + ": " + fileName + " is missing");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad() ||
+      sha256Hex(std::as_bytes(std::span(bytes.data(), bytes.size()))) != expected->second)
+    return fail("cache entry " + key + ": " + fileName + " does not match its SHA-256 (corrupt)");
+  return bytes;
+}
+
+void FieldCache::drop(const std::string& key) {
+  {
+    std::lock_guard lock(mutex_);
+    keys_.erase(key);
+    entries_.erase(key);
+    verified_.erase(key);
+  }
+  const fs::path trash = dir_ / ".trash" / (key + "-" + randomTag());
+  std::error_code ec;
+  fs::create_directories(trash.parent_path(), ec);
+  fs::rename(entryDir(key), trash, ec);
+  removeQuietly(trash);
+}
+
+}  // namespace aof::server

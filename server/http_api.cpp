@@ -1,0 +1,246 @@
+#include "server/http_api.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <optional>
+
+#include "base/manifest.h"
+#include "server/request_error.h"
+
+namespace aof::server {
+
+using nlohmann::json;
+
+namespace {
+
+void sendJson(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(2) + "\n", "application/json");
+}
+
+void sendError(httplib::Response& res, int status, const std::string& message) {
+  if (status == 429 || status == 503) res.set_header("Retry-After", "1");
+  if (status == 401) res.set_header("WWW-Authenticate", "Bearer realm=\"aofield\"");
+  sendJson(res, status, {{"error", message}});
+}
+
+std::string mediaType(const httplib::Request& req) {
+  std::string t = req.get_header_value("Content-Type");
+  t = t.substr(0, t.find(';'));
+  t.erase(std::remove_if(t.begin(), t.end(), [](unsigned char c) { return std::isspace(c); }),
+          t.end());
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+  return t;
+}
+
+const char* kUnauthorized =
+    "missing or wrong bearer token (send Authorization: Bearer <token from --token-file>)";
+
+// Holds one of the --max-uploads slots while an upload is read.
+class UploadSlot {
+ public:
+  UploadSlot(std::atomic<int>& inFlight, int max) : inFlight_(inFlight) {
+    int n = inFlight_.load();
+    while (n < max && !inFlight_.compare_exchange_weak(n, n + 1)) {
+    }
+    held_ = n < max;
+  }
+  ~UploadSlot() {
+    if (held_) --inFlight_;
+  }
+  UploadSlot(const UploadSlot&) = delete;
+  UploadSlot& operator=(const UploadSlot&) = delete;
+  explicit operator bool() const { return held_; }
+
+ private:
+  std::atomic<int>& inFlight_;
+  bool held_ = false;
+};
+
+void postBake(ApiContext& ctx, const httplib::Request& req, httplib::Response& res,
+              const httplib::ContentReader& reader) {
+  // The body is always read to its end, even for a refusal, so that the client gets the
+  // answer instead of a connection reset.
+  auto drain = [&] { reader([](const char*, size_t) { return true; }); };
+  if (ctx.token && !ctx.token->allows(req.get_header_value("Authorization"))) {
+    drain();
+    return sendError(res, 401, kUnauthorized);
+  }
+  const std::string type = mediaType(req);
+  const bool upload = type == "model/gltf-binary" || type == "application/octet-stream";
+  if (!upload && type != "application/json") {
+    drain();
+    return sendError(res, 415,
+                     "Content-Type must be application/json (a scene under the server's --root) or "
+                     "model/gltf-binary (an uploaded GLB), not '" +
+                         type + "'");
+  }
+  std::optional<UploadSlot> slot;
+  if (upload) slot.emplace(ctx.uploadsInFlight, ctx.limits.maxUploads);
+  if (slot && !*slot) {
+    drain();
+    return sendError(res, 429,
+                     "too many uploads at once (--max-uploads " +
+                         std::to_string(ctx.limits.maxUploads) + "); retry later");
+  }
+  std::string body;
+  bool tooLarge = false;
+  const bool read = reader([&](const char* data, size_t n) {
+    if (body.size() + n > ctx.limits.maxBodyBytes) tooLarge = true;
+    if (!tooLarge) body.append(data, n);
+    return true;
+  });
+  if (tooLarge || (!read && res.status == 413))
+    return sendError(res, 413,
+                     "the request body is larger than this server's limit of " +
+                         std::to_string(ctx.limits.maxBodyBytes) + " bytes (--max-body)");
+  if (!read) return sendError(res, 400, "the request body could not be read");
+  try {
+    Scheduler::Submitted s;
+    if (upload) {
+      std::multimap<std::string, std::string> query(req.params.begin(), req.params.end());
+      BakeRequest r = parseUploadQuery(query);
+      JobInput in;
+      in.kind = JobInput::Kind::Upload;
+      in.displayName = r.name.empty() ? "upload.glb" : r.name;
+      s = ctx.scheduler.submit(r, in, body);
+    } else {
+      if (!req.params.empty())
+        throw RequestError(
+            400, "query parameters go with GLB uploads; put the options in the JSON body");
+      BakeRequest r = parseJsonRequest(body);
+      JobInput in;
+      in.kind = JobInput::Kind::Path;
+      in.path = r.scene;
+      in.displayName = r.scene;
+      s = ctx.scheduler.submit(r, in);
+    }
+    res.set_header("Location", "/v1/bakes/" + s.job["id"].get<std::string>());
+    sendJson(res, s.finished ? 200 : 202, s.job);
+  } catch (const RequestError& e) {
+    sendError(res, e.status(), e.what());
+  }
+}
+
+template <class F>
+httplib::Server::Handler guarded(F f) {
+  return [f](const httplib::Request& req, httplib::Response& res) {
+    try {
+      f(req, res);
+    } catch (const RequestError& e) {
+      sendError(res, e.status(), e.what());
+    }
+  };
+}
+
+}  // namespace
+
+void installRoutes(httplib::Server& server, ApiContext& ctx) {
+  server.set_payload_max_length(ctx.limits.maxBodyBytes);
+
+  server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
+    // POST checks the token itself, after reading the body (see postBake).
+    if (!ctx.token || req.method == "POST" || req.path == "/v1/health")
+      return httplib::Server::HandlerResponse::Unhandled;
+    if (ctx.token->allows(req.get_header_value("Authorization")))
+      return httplib::Server::HandlerResponse::Unhandled;
+    sendError(res, 401, kUnauthorized);
+    return httplib::Server::HandlerResponse::Handled;
+  });
+
+  server.Post("/v1/bakes",
+              [&ctx](const httplib::Request& req, httplib::Response& res,
+                     const httplib::ContentReader& reader) { postBake(ctx, req, res, reader); });
+
+  server.Get("/v1/bakes", guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+               size_t limit = 100;
+               if (req.has_param("limit")) {
+                 try {
+                   limit = std::stoul(req.get_param_value("limit"));
+                 } catch (const std::exception&) {
+                   throw RequestError(400, "'limit' must be a positive integer");
+                 }
+               }
+               sendJson(res, 200, ctx.scheduler.list(std::clamp<size_t>(limit, 1, 10000)));
+             }));
+
+  server.Get(R"(/v1/bakes/([^/]+))",
+             guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+               sendJson(res, 200, ctx.scheduler.describe(req.matches[1]));
+             }));
+
+  server.Delete(R"(/v1/bakes/([^/]+))",
+                guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+                  sendJson(res, 200, ctx.scheduler.cancel(req.matches[1]));
+                }));
+
+  server.Get(R"(/v1/bakes/([^/]+)/files/([^/]+))",
+             guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+               Scheduler::File f = ctx.scheduler.file(req.matches[1], req.matches[2]);
+               res.set_header("ETag", "\"" + f.sha256 + "\"");
+               res.set_content(std::move(f.bytes), f.contentType.c_str());
+             }));
+
+  server.Get("/v1/health", guarded([&ctx](const httplib::Request&, httplib::Response& res) {
+               const Gauges g = ctx.scheduler.gauges();
+               sendJson(res, 200,
+                        {{"status", "ok"},
+                         {"version", toolVersion()},
+                         {"workers", g.workers},
+                         {"busy_workers", g.busyWorkers},
+                         {"gl", ctx.scheduler.glDescription()},
+                         {"queue_depth", g.queueDepth},
+                         {"jobs", g.jobsByState},
+                         {"cache_entries", g.cacheEntries}});
+             }));
+
+  server.Get("/metrics", guarded([&ctx](const httplib::Request&, httplib::Response& res) {
+               Gauges g = ctx.scheduler.gauges();
+               g.uploadsInFlight = ctx.uploadsInFlight.load();
+               res.set_content(ctx.metrics.render(g), "text/plain; version=0.0.4; charset=utf-8");
+             }));
+
+  server.set_error_handler(
+      httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        std::string message;
+        switch (res.status) {
+          case 404:
+            message = "no such endpoint: " + req.method + " " + req.path;
+            break;
+          case 413:
+            message = "the request body is larger than this server's limit (--max-body)";
+            break;
+          case 414:
+            message = "the request URI is too long";
+            break;
+          case 400:
+            message = "malformed HTTP request";
+            break;
+          default:
+            message = "HTTP status " + std::to_string(res.status);
+        }
+        sendError(res, res.status, message);
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+
+  server.set_exception_handler(
+      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+        std::string what = "unknown exception";
+        try {
+          std::rethrow_exception(ep);
+        } catch (const std::exception& e) {
+          what = e.what();
+        } catch (...) {
+        }
+        sendError(res, 500, "internal error: " + what);
+      });
+
+  server.set_logger([&ctx](const httplib::Request&, const httplib::Response& res) {
+    ctx.metrics.countResponse(res.status);
+  });
+}
+
+}  // namespace aof::server

@@ -1,0 +1,44 @@
+#include "server/local_bake.h"
+
+#include "base/error.h"
+
+namespace aof::server {
+
+bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::ObjectPlan>& all,
+                                   const std::vector<bake::ObjectPlan>& share, const Shard& shard,
+                                   bake::BakeOptions options) {
+  const nlohmann::json shardInfo = shardJson(shard, all);
+  if (share.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options.outDir, ec);
+    if (ec)
+      throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() +
+                  ")");
+    Manifest m;
+    m.toolVersion = toolVersion();
+    m.inputFile = scene.displayName();
+    m.inputHash = scene.contentHash();
+    m.settings = bake::bakeSettingsJson(options);
+    m.settings["gl_context"] = "";
+    m.settings["shard"] = shardInfo;
+    m.write(options.outDir / "manifest.json");
+    return {};
+  }
+  options.objects.clear();
+  for (const bake::ObjectPlan& p : share) options.objects.push_back(p.name);
+  // A file name depends on which other nodes are baked with it (clashing names get the node
+  // index appended), so the share must name its files as the whole bake does.
+  const std::vector<bake::ObjectPlan> replanned = bake::planBake(scene, options);
+  for (size_t i = 0; i < replanned.size(); ++i)
+    if (replanned[i].stem != share[i].stem)
+      throw Error("--shard: node '" + share[i].name + "' would be written as " + replanned[i].stem +
+                  " instead of " + share[i].stem +
+                  " (its name clashes with another node's); rename one of them");
+  bake::BakeSummary summary = bake::bakeScene(scene, options);
+  Manifest m = Manifest::read(options.outDir / "manifest.json");
+  m.settings["shard"] = shardInfo;
+  m.write(options.outDir / "manifest.json");
+  return summary;
+}
+
+}  // namespace aof::server

@@ -1,0 +1,70 @@
+// One tile job: the program an SPU runs for a tile of the screen, talking to main memory only
+// through its Mfc (docs/spu-engine.md, "The job program").
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "spu_sim/dma.h"
+#include "spu_sim/kernel_costs.h"
+#include "spu_sim/simd.h"
+#include "spu_sim/tile_kernels.h"
+
+namespace aof::spu {
+
+inline constexpr std::uint32_t kMaxTextureListElements = 64;  // per texture piece
+
+// Where a frame lives in main memory and what every job knows about it: plain numbers a
+// job's parameter block would carry.
+struct FrameLayout {
+    std::uint32_t width = 0, height = 0;
+    std::uint32_t tile = 64;
+    Ea depthEa = 0, normalEa = 0, classEa = 0, aoEa = 0;
+    std::uint32_t depthPitch = 0, normalPitch = 0, classPitch = 0, aoPitch = 0;  // bytes per row
+    Ea cullTableEa = 0, evalTableEa = 0;
+    std::uint32_t fieldCount = 0;  // in the table
+    float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
+    FieldPassSettings settings;
+
+    std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
+    std::uint32_t tilesY() const { return (height + tile - 1) / tile; }
+    std::uint32_t jobCount() const { return tilesX() * tilesY(); }
+};
+
+// What a job did, beyond its trace.
+struct TileJobSummary {
+    std::uint32_t x0 = 0, y0 = 0, width = 0, height = 0;
+    bool empty = false;               // no receiver: nothing culled, fetched or evaluated
+    std::uint32_t fieldsTested = 0;   // table entries culled against the tile
+    std::uint32_t fieldsSurvived = 0;
+    std::uint32_t fieldsStreamed = 0;  // too large for the texture budget: fetched in windows
+    std::uint32_t texturePieces = 0;   // whole textures and windows fetched and evaluated
+    std::uint64_t textureBytes = 0;
+    std::uint32_t lsHighWater = 0;  // reserve included
+};
+
+// Runs job `job` (tiles in row-major order) on `machine`. With the CountingMachine every
+// compute segment is counted; with the NativeMachine `costs` gives the cycles. `fieldNames`
+// (per table entry) only labels the trace. Throws LocalStoreOverflow when the job's buffers
+// do not fit, DmaError for a broken MFC rule.
+template <SpuMachine B>
+TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job, const KernelCosts* costs,
+                          std::span<const std::string> fieldNames);
+
+// Windows covering the touched part of a texture, each at most budgetBytes and at most
+// kMaxTextureListElements DMA list elements. Throws LocalStoreOverflow when not even a
+// window of two rows by two slices fits.
+std::vector<TextureWindow> planTextureWindows(const FieldEvalRecord& field, const TouchedVoxels& touched,
+                                              std::uint32_t budgetBytes, const std::string& name);
+
+// The DMA list elements that bring window w of a texture at textureEa into the local store.
+std::vector<DmaListElement> textureWindowElements(const FieldEvalRecord& field, const TextureWindow& w, Ea textureEa);
+
+// Elements covering [ea, ea + bytes) for a local-store range at the same address mod 16:
+// 1-, 2-, 4- and 8-byte pieces up to the first quadword boundary, quadwords in pieces of at
+// most 16 KiB, pieces after the last boundary.
+void appendAlignedPieces(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes);
+
+}  // namespace aof::spu

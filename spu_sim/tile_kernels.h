@@ -1,0 +1,521 @@
+// The loops a tile job runs over its local store, as templates over an Unrolled machine
+// (two groups of 4 pixels per iteration, structure of arrays). Every loop body is
+// branch-free: lanes outside the tile, the field's box or the texture window are computed
+// like the others and dropped with sel, so a body's cycle count does not depend on the data
+// and a loop costs fixed + rows * (perRow + iterations * perIteration) (kernel_costs.h).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+#include "spu_sim/field_table.h"
+#include "spu_sim/normal_packing.h"
+#include "spu_sim/occlusion_kernel.h"
+#include "spu_sim/unrolled_machine.h"
+
+namespace aof::spu {
+
+inline constexpr int kUnroll = 4;  // groups of 4 pixels per loop iteration (one per copy)
+inline constexpr std::uint32_t kIterationPixels = 4 * kUnroll;
+inline constexpr std::uint32_t kIterationBytes = 16 * kUnroll;      // of a 4-byte-per-pixel row
+inline constexpr std::uint32_t kIterationClassBytes = 8 * kUnroll;  // of a row of 16-bit classes
+static_assert(kUnroll % 2 == 0, "an iteration's classes are whole quadwords");
+inline constexpr std::uint32_t kAccLeadBytes = 48;        // 3 spare groups before each AO-product row
+inline constexpr float kNotReceiverDepth = 3.0e38f;      // depth at or above: no receiver (+inf in memory)
+
+enum class Occlusion { Cone, Cap };
+
+// One tile's buffers in the local store and its place on screen. Row r of an input lies at
+// r * stride; iteration i of a row covers pixels [16 i, 16 i + 16) of the tile.
+struct TileView {
+    std::span<const std::byte> depth;   // float per pixel (+inf: no receiver)
+    std::span<const std::byte> normal;  // packed octahedral word per pixel
+    std::span<const std::byte> ids;     // 16-bit receiver class per pixel, pixel 0 at idLead
+    std::span<std::byte> acc;           // float AO product per pixel, pixel 0 at kAccLeadBytes
+    std::span<std::byte> ao;            // AO bytes, pixel 0 at aoLead
+    std::uint32_t rows = 0;
+    std::uint32_t iterations = 0;   // per row
+    std::uint32_t inputStride = 0;  // bytes per row of depth and normal: iterations * kIterationBytes
+    std::uint32_t idStride = 0;     // iterations * kIterationClassBytes + 16 (room for the lead)
+    std::uint32_t idLead = 0;       // 0 or 8
+    std::uint32_t accStride = 0;
+    std::uint32_t aoStride = 0;     // aoQuadwords * 16
+    std::uint32_t aoLead = 0;       // x0 mod 16: the AO row's first byte within its quadword
+    std::uint32_t aoQuadwords = 0;  // per row
+    // acc and ao hold rows up to a multiple of kUnroll (spare rows for the pack loop's copies).
+    float x0 = 0, y0 = 0;           // the tile's first pixel
+    // Pixel (x, y) sees along (x * rayScaleX + rayBiasX, y * rayScaleY + rayBiasY, -1).
+    float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
+};
+
+// Which rows and iterations of the tile a field pass covers (its screen rectangle).
+struct PassRange {
+    std::uint32_t rowBegin = 0, rowEnd = 0;
+    std::uint32_t iterationBegin = 0, iterationEnd = 0;
+    std::uint32_t rows() const { return rowEnd - rowBegin; }
+    std::uint32_t iterations() const { return iterationEnd - iterationBegin; }
+};
+
+// The part of a field's texture in the local store: slices [z0, z1], rows [y0, y1] of each,
+// full rows of x. A pixel belongs to this window when its lower trilinear corner lies in
+// [ownY0, ownY1] x [ownZ0, ownZ1]; windows overlap by one row and slice, so the upper
+// corner is then inside too.
+struct TextureWindow {
+    std::uint32_t y0 = 0, y1 = 0, z0 = 0, z1 = 0;
+    std::uint32_t ownY0 = 0, ownY1 = 0, ownZ0 = 0, ownZ1 = 0;
+    std::uint32_t sliceBytes = 0;  // (y1 - y0 + 1) * rowPitch
+    std::uint32_t bytes() const { return sliceBytes * (z1 - z0 + 1); }
+};
+
+struct FieldPassSettings {
+    float normalOffset = 0;  // voxels
+    bool offsetAll = false;  // offset every receiver, not only the field's own object
+    Occlusion model = Occlusion::Cap;
+};
+
+struct DepthBounds {
+    float min = 0, max = 0;
+    bool any = false;  // the tile has a receiver
+};
+
+// Voxel rows and slices the tile's receivers inside the box reach (lower and upper corners).
+struct TouchedVoxels {
+    bool any = false;
+    std::uint32_t y0 = 0, y1 = 0, z0 = 0, z1 = 0;
+};
+
+// A tile's view frustum, for culling: receivers lie on rays with x in [rxMin, rxMax],
+// y in [ryMin, ryMax] (per unit depth) at depths in [dMin, dMax].
+struct TileFrustum {
+    float rxMin = 0, rxMax = 0, ryMin = 0, ryMax = 0, dMin = 0, dMax = 0;
+};
+
+namespace tile_detail {
+
+// Lane-wise min or max of the copies and lanes of v, as a scalar.
+template <class M, class Reduce>
+float reduceLanes(M& m, const typename M::f4& v, Reduce&& reduce) {
+    auto& b = m.base();
+    auto r = v[0];
+    for (int u = 1; u < M::kCopies; ++u) r = reduce(b, r, v[u]);
+    r = reduce(b, r, b.shuffle(r, r, b.constU4(wordShufflePattern(2, 3, 0, 1))));
+    r = reduce(b, r, b.shuffle(r, r, b.constU4(wordShufflePattern(1, 0, 3, 2))));
+    return b.extract(r, 0);
+}
+
+// Copy u's 4 classes are the 8 bytes at idLead + 8 u of the iteration's classes, inside
+// quadword (idLead + 8 u) / 16; these shuffle patterns move them into the low halves of the
+// copy's words.
+inline std::uint32_t classQuadword(std::uint32_t idLead, int copy) { return (idLead + 8 * copy) / 16; }
+
+template <class M>
+typename M::u4 classPatterns(M& m, std::uint32_t idLead) {
+    static_assert(M::kCopies == kUnroll);
+    typename M::u4 out;
+    for (int u = 0; u < M::kCopies; ++u) {
+        std::array<std::uint32_t, 4> words{};
+        for (std::uint32_t lane = 0; lane < 4; ++lane) {
+            const std::uint32_t byte = (idLead + 8 * u) % 16 + 2 * lane;
+            words[lane] = byte | (byte + 1) << 8 | 0x80u << 16 | 0x80u << 24;
+        }
+        out[u] = m.base().constU4(words);
+    }
+    return out;
+}
+
+// Pixel offsets (0,1,2,3), (4,5,6,7), ... of the copies within an iteration.
+template <class M>
+typename M::f4 copyPixelOffsets(M& m) {
+    typename M::f4 out;
+    for (int u = 0; u < M::kCopies; ++u) {
+        const float p = 4.0f * u;
+        out[u] = m.base().constF4(p, p + 1, p + 2, p + 3);
+    }
+    return out;
+}
+
+inline std::size_t inputOffset(const TileView& t, std::uint32_t row, std::uint32_t iteration) {
+    return std::size_t{row} * t.inputStride + std::size_t{iteration} * kIterationBytes;
+}
+inline std::size_t accOffset(const TileView& t, std::uint32_t row, std::uint32_t iteration) {
+    return std::size_t{row} * t.accStride + kAccLeadBytes + std::size_t{iteration} * kIterationBytes;
+}
+
+// The loop's bookkeeping the compiler emits: pointer and counter updates and the branch.
+template <class M>
+void iterationOverhead(M& m) {
+    m.scalarOp(Pipe::Even, 2);
+    m.branch(true);
+}
+template <class M>
+void rowOverhead(M& m) {
+    m.scalarOp(Pipe::Even, 2);
+    m.scalarOp(Pipe::Even, 2);
+    m.branch(true);
+}
+
+}  // namespace tile_detail
+
+// ---- pass 1: depth bounds, and the AO product set to 1 --------------------------------------
+template <class M>
+DepthBounds depthBoundsPass(M& m, const TileView& t) {
+    const auto notReceiver = m.splats(kNotReceiverDepth);
+    const auto zero = m.splats(0.0f);
+    const auto one = m.splats(1.0f);
+    auto lo = notReceiver;
+    auto hi = zero;
+    for (std::uint32_t r = 0; r < t.rows; ++r) {
+        tile_detail::rowOverhead(m);
+        for (std::uint32_t i = 0; i < t.iterations; ++i) {
+            const auto d = m.loadF4(t.depth, tile_detail::inputOffset(t, r, i), 16);
+            lo = m.min(lo, d);
+            hi = m.max(hi, m.sel(zero, d, m.cmpgt(notReceiver, d)));
+            m.store(t.acc, tile_detail::accOffset(t, r, i), 16, one);
+            tile_detail::iterationOverhead(m);
+        }
+    }
+    DepthBounds bounds;
+    bounds.min = tile_detail::reduceLanes(m, lo, [](auto& b, auto x, auto y) { return b.min(x, y); });
+    bounds.max = tile_detail::reduceLanes(m, hi, [](auto& b, auto x, auto y) { return b.max(x, y); });
+    bounds.any = bounds.min < kNotReceiverDepth;
+    m.branch(false, !bounds.any);
+    return bounds;
+}
+
+// ---- pass 2: does a field's box miss the tile's frustum? -------------------------------------
+// Separating planes: the box (its 8 corners) misses the tile when all corners lie outside
+// one of the tile's 4 side planes or its near or far depth plane. Conservative.
+template <class M>
+bool fieldMissesTile(M& m, std::span<const std::byte> cullRecord, const TileFrustum& f) {
+    auto& b = m.base();
+    const auto zero = b.splats(0.0f);
+    // Side planes in lanes (left, right, bottom, top), depth planes in (near, far, -, -):
+    // dist = a X + b Y + c Z + e, outside where negative (the camera looks down -Z).
+    const auto sideA = b.constF4(1, -1, 0, 0);
+    const auto sideB = b.constF4(0, 0, 1, -1);
+    const auto sideC = b.constF4(f.rxMin, -f.rxMax, f.ryMin, -f.ryMax);
+    const auto depthC = b.constF4(-1, 1, 0, 0);
+    const auto depthE = b.constF4(-f.dMin, f.dMax, 1, 1);
+    auto sideOut = b.constU4(0xffffffffu, 0xffffffffu, 0xffffffffu, 0xffffffffu);
+    auto depthOut = sideOut;
+    for (int half = 0; half < 2; ++half) {
+        const auto xs = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerX) + 16 * half);
+        const auto ys = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerY) + 16 * half);
+        const auto zs = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerZ) + 16 * half);
+        for (int lane = 0; lane < 4; ++lane) {
+            const auto x = b.splatLane(xs, lane);
+            const auto y = b.splatLane(ys, lane);
+            const auto z = b.splatLane(zs, lane);
+            const auto side = b.madd(sideA, x, b.madd(sideB, y, b.mul(sideC, z)));
+            sideOut = b.bitAnd(sideOut, b.cmpgt(zero, side));
+            depthOut = b.bitAnd(depthOut, b.cmpgt(zero, b.madd(depthC, z, depthE)));
+        }
+    }
+    auto any = b.bitOr(sideOut, depthOut);
+    any = b.bitOr(any, b.shuffle(any, any, b.constU4(wordShufflePattern(2, 3, 0, 1))));
+    any = b.bitOr(any, b.shuffle(any, any, b.constU4(wordShufflePattern(1, 0, 3, 2))));
+    const bool misses = b.extract(any, 0) != 0;
+    b.branch(false, misses);
+    return misses;
+}
+
+// ---- the per-field part shared by passes 3 and 4 ---------------------------------------------
+template <class M>
+struct FieldConstants {
+    using f4 = typename M::f4;
+    using u4 = typename M::u4;
+
+    FieldConstants(M& m, std::span<const std::byte> record, const FieldPassSettings& s) : k(m) {
+        auto& b = m.base();
+        auto splat = [&](std::size_t offset, int lane) { return M::share(b.splatLane(b.loadF4(record, offset), lane)); };
+        for (int r = 0; r < 3; ++r) {
+            const std::size_t row = offsetof(FieldEvalRecord, objectFromCamera) + 16 * r;
+            m0[r] = splat(row, 0);
+            m1[r] = splat(row, 1);
+            m2[r] = splat(row, 2);
+            t[r] = splat(row, 3);
+            boxMin[r] = splat(offsetof(FieldEvalRecord, boxMin), r);
+            boxMax[r] = splat(offsetof(FieldEvalRecord, boxMax), r);
+            gridScale[r] = splat(offsetof(FieldEvalRecord, gridScale), r);
+            gridBias[r] = splat(offsetof(FieldEvalRecord, gridBias), r);
+            gridMax[r] = splat(offsetof(FieldEvalRecord, gridMax), r);
+            for (int c = 0; c < 3; ++c) {
+                normalToVoxel[r][c] = splat(offsetof(FieldEvalRecord, normalToVoxel) + 16 * r, c);
+                axisToWorld[r][c] = splat(offsetof(FieldEvalRecord, axisToWorld) + 16 * r, c);
+            }
+        }
+        static_assert(offsetof(FieldEvalRecord, slicePitch) == 240 && offsetof(FieldEvalRecord, selfFirst) == 244 &&
+                      offsetof(FieldEvalRecord, selfLast) == 248);
+        const auto words = b.loadU4(record, offsetof(FieldEvalRecord, slicePitch));
+        selfFirst = M::share(b.splatLane(words, 1));
+        selfLast = M::share(b.splatLane(words, 2));
+        notReceiver = m.splats(kNotReceiverDepth);
+        inverseSnormMax = m.splats(1.0f / kSnorm16Max);
+        offset = m.splats(s.normalOffset);
+        offsetAll = m.splats(s.offsetAll ? 0xffffffffu : 0u);
+    }
+
+    MathConstants<M> k;
+    f4 m0[3], m1[3], m2[3], t[3];
+    f4 boxMin[3], boxMax[3], gridScale[3], gridBias[3], gridMax[3];
+    f4 normalToVoxel[3][3], axisToWorld[3][3];
+    u4 selfFirst, selfLast, offsetAll;
+    f4 notReceiver, inverseSnormMax, offset;
+};
+
+// Per row: q_i = d (m_i0 rx + m_i1 ry - m_i2) + t_i, so the ry part is made once a row.
+template <class M>
+struct RowConstants {
+    typename M::f4 b[3];
+    typename M::f4 px;  // the pixel x of the row's first iteration, per lane
+};
+
+template <class M>
+RowConstants<M> rowConstants(M& m, const FieldConstants<M>& c, const TileView& t, std::uint32_t row,
+                             std::uint32_t iterationBegin, const typename M::f4& copyOffsets) {
+    RowConstants<M> rc;
+    const auto ry = m.splats((t.y0 + static_cast<float>(row)) * t.rayScaleY + t.rayBiasY);
+    for (int i = 0; i < 3; ++i) rc.b[i] = m.msub(c.m1[i], ry, c.m2[i]);
+    rc.px = m.add(m.splats(t.x0 + static_cast<float>(iterationBegin * kIterationPixels)), copyOffsets);
+    return rc;
+}
+
+// A receiver's continuous grid position, with the normal and the box test.
+template <class M>
+struct GridPoint {
+    typename M::f4 g[3];
+    Vec3<M> n;
+    typename M::u4 inside;  // a receiver inside the box
+};
+
+// px: the lanes' pixel x; the loop steps it by kIterationPixels an iteration.
+template <class M>
+GridPoint<M> gridPoint(M& m, const FieldConstants<M>& c, const TileView& t, const RowConstants<M>& rc,
+                       const typename M::f4& px, std::uint32_t row, std::uint32_t iteration,
+                       const typename M::u4& classPatterns, const typename M::f4& rayScaleX,
+                       const typename M::f4& rayBiasX) {
+    const auto& k = c.k;
+    auto& b = m.base();
+    GridPoint<M> p;
+    const std::size_t at = tile_detail::inputOffset(t, row, iteration);
+    const auto depth = m.loadF4(t.depth, at, 16);
+    const auto receiver = m.cmpgt(c.notReceiver, depth);
+    const auto d = m.sel(k.zero, depth, receiver);  // keeps the arithmetic finite
+    const auto rx = m.madd(px, rayScaleX, rayBiasX);
+    typename M::u4 outside{};
+    for (int i = 0; i < 3; ++i) {
+        const auto q = m.madd(d, m.madd(c.m0[i], rx, rc.b[i]), c.t[i]);
+        const auto out = m.bitOr(m.cmpgt(c.boxMin[i], q), m.cmpgt(q, c.boxMax[i]));
+        outside = i == 0 ? out : m.bitOr(outside, out);
+        p.g[i] = m.madd(q, c.gridScale[i], c.gridBias[i]);
+    }
+    p.inside = m.andc(receiver, outside);
+
+    p.n = decodeOctahedral(m, k, c.inverseSnormMax, m.loadU4(t.normal, at, 16));
+
+    const std::size_t idAt = std::size_t{row} * t.idStride + std::size_t{iteration} * kIterationClassBytes;
+    std::array<typename M::Base::u4, kIterationClassBytes / 16 + 1> quadwords;
+    for (std::size_t j = 0; j < quadwords.size(); ++j) quadwords[j] = b.loadU4(t.ids, idAt + 16 * j);
+    typename M::u4 source;
+    for (int u = 0; u < M::kCopies; ++u) source[u] = quadwords[tile_detail::classQuadword(t.idLead, u)];
+    const auto classes = m.shuffle(source, source, classPatterns);
+    const auto self = m.nor(m.cmpgt(c.selfFirst, classes), m.cmpgt(classes, c.selfLast));
+    const auto offsetLanes = m.bitOr(self, c.offsetAll);
+
+    typename M::f4 v[3];
+    for (int i = 0; i < 3; ++i)
+        v[i] = m.madd(c.normalToVoxel[i][0], p.n.x,
+                      m.madd(c.normalToVoxel[i][1], p.n.y, m.mul(c.normalToVoxel[i][2], p.n.z)));
+    const auto length2 = m.madd(v[0], v[0], m.madd(v[1], v[1], m.mul(v[2], v[2])));
+    const auto scale = m.sel(k.zero, m.mul(c.offset, reciprocalSqrt(m, k, m.max(length2, k.tiny))), offsetLanes);
+    for (int i = 0; i < 3; ++i) p.g[i] = clamp(m, m.madd(v[i], scale, p.g[i]), k.zero, c.gridMax[i]);
+    return p;
+}
+
+// ---- pass 3: the voxel rows and slices a field's receivers in this tile touch ---------------
+// Only for a field whose texture does not fit: it decides which slabs to stream.
+template <class M>
+TouchedVoxels touchedVoxelsPass(M& m, const TileView& t, std::span<const std::byte> record, const PassRange& range,
+                                const FieldPassSettings& s) {
+    const FieldConstants<M> c(m, record, s);
+    const auto patterns = tile_detail::classPatterns(m, t.idLead);
+    const auto copyOffsets = tile_detail::copyPixelOffsets(m);
+    const auto rayScaleX = m.splats(t.rayScaleX), rayBiasX = m.splats(t.rayBiasX);
+    const auto step = m.splats(static_cast<float>(kIterationPixels));
+    const auto none = m.splats(-1.0f);
+    auto yLo = c.notReceiver, zLo = c.notReceiver, yHi = none, zHi = none;
+    for (std::uint32_t r = range.rowBegin; r < range.rowEnd; ++r) {
+        tile_detail::rowOverhead(m);
+        const RowConstants<M> rc = rowConstants(m, c, t, r, range.iterationBegin, copyOffsets);
+        auto px = rc.px;
+        for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
+            const GridPoint<M> p = gridPoint(m, c, t, rc, px, r, i, patterns, rayScaleX, rayBiasX);
+            px = m.add(px, step);
+            const auto y0 = m.convtf(m.convts(p.g[1]));
+            const auto z0 = m.convtf(m.convts(p.g[2]));
+            const auto y1 = m.min(m.add(y0, c.k.one), c.gridMax[1]);
+            const auto z1 = m.min(m.add(z0, c.k.one), c.gridMax[2]);
+            yLo = m.min(yLo, m.sel(c.notReceiver, y0, p.inside));
+            zLo = m.min(zLo, m.sel(c.notReceiver, z0, p.inside));
+            yHi = m.max(yHi, m.sel(none, y1, p.inside));
+            zHi = m.max(zHi, m.sel(none, z1, p.inside));
+            tile_detail::iterationOverhead(m);
+        }
+    }
+    auto mn = [](auto& b, auto x, auto y) { return b.min(x, y); };
+    auto mx = [](auto& b, auto x, auto y) { return b.max(x, y); };
+    TouchedVoxels touched;
+    const float y1 = tile_detail::reduceLanes(m, yHi, mx);
+    touched.any = y1 >= 0;
+    m.branch(false, !touched.any);
+    if (!touched.any) return touched;
+    touched.y0 = static_cast<std::uint32_t>(tile_detail::reduceLanes(m, yLo, mn));
+    touched.y1 = static_cast<std::uint32_t>(y1);
+    touched.z0 = static_cast<std::uint32_t>(tile_detail::reduceLanes(m, zLo, mn));
+    touched.z1 = static_cast<std::uint32_t>(tile_detail::reduceLanes(m, zHi, mx));
+    return touched;
+}
+
+// ---- pass 4: one field (or one window of it) multiplied into the AO product -------------------
+template <class M>
+void evaluateFieldPass(M& m, const TileView& t, std::span<const std::byte> record, std::span<const std::byte> texture,
+                       const TextureWindow& w, const PassRange& range, const FieldPassSettings& s) {
+    const FieldConstants<M> c(m, record, s);
+    const auto& k = c.k;
+    auto& b = m.base();
+    const auto patterns = tile_detail::classPatterns(m, t.idLead);
+    const auto copyOffsets = tile_detail::copyPixelOffsets(m);
+    const auto rayScaleX = m.splats(t.rayScaleX), rayBiasX = m.splats(t.rayBiasX);
+    const auto step = m.splats(static_cast<float>(kIterationPixels));
+    static_assert(offsetof(FieldEvalRecord, rowPitch) == offsetof(FieldEvalRecord, res) + 12);
+    const auto words = b.loadU4(record, offsetof(FieldEvalRecord, res));
+    const auto rowPitch = M::share(b.convtf(b.splatLane(words, 3)));
+    const auto sliceBytes = m.splats(static_cast<float>(w.sliceBytes));
+    const auto four = m.splats(4.0f);
+    const auto wy0 = m.splats(static_cast<float>(w.y0)), wy1 = m.splats(static_cast<float>(w.y1));
+    const auto wz0 = m.splats(static_cast<float>(w.z0)), wz1 = m.splats(static_cast<float>(w.z1));
+    const auto ownY0 = m.splats(static_cast<float>(w.ownY0)), ownY1 = m.splats(static_cast<float>(w.ownY1));
+    const auto ownZ0 = m.splats(static_cast<float>(w.ownZ0)), ownZ1 = m.splats(static_cast<float>(w.ownZ1));
+    // base = z0 * sliceBytes + y0 * rowPitch + x0 * 4 - (w.z0 * sliceBytes + w.y0 * rowPitch)
+    const auto originBias = m.sub(k.zero, m.madd(wz0, sliceBytes, m.mul(wy0, rowPitch)));
+    const auto twoOver255 = m.splats(2.0f / 255.0f), inverse255 = m.splats(1.0f / 255.0f);
+    const auto axisFloor = m.splats(1e-12f);
+    // Byte ch of each texel word into the low byte of its word.
+    typename M::u4 channel[4];
+    for (std::uint32_t ch = 0; ch < 4; ++ch) {
+        std::array<std::uint32_t, 4> pattern{};
+        for (std::uint32_t lane = 0; lane < 4; ++lane) pattern[lane] = (4 * lane + ch) | 0x80808000u;
+        channel[ch] = m.constU4(pattern);
+    }
+
+    for (std::uint32_t r = range.rowBegin; r < range.rowEnd; ++r) {
+        tile_detail::rowOverhead(m);
+        const RowConstants<M> rc = rowConstants(m, c, t, r, range.iterationBegin, copyOffsets);
+        auto px = rc.px;
+        for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
+            const GridPoint<M> p = gridPoint(m, c, t, rc, px, r, i, patterns, rayScaleX, rayBiasX);
+            px = m.add(px, step);
+            typename M::f4 lower[3], frac[3];
+            for (int a = 0; a < 3; ++a) {
+                lower[a] = m.convtf(m.convts(p.g[a]));  // floor: g >= 0
+                frac[a] = m.sub(p.g[a], lower[a]);
+            }
+            const auto owned = m.nor(m.bitOr(m.cmpgt(ownY0, lower[1]), m.cmpgt(lower[1], ownY1)),
+                                     m.bitOr(m.cmpgt(ownZ0, lower[2]), m.cmpgt(lower[2], ownZ1)));
+            const auto live = m.bitAnd(p.inside, owned);
+            // Lanes this window does not own are clamped into it so that their loads stay in it.
+            lower[1] = clamp(m, lower[1], wy0, wy1);
+            lower[2] = clamp(m, lower[2], wz0, wz1);
+            const auto upperX = m.min(m.add(lower[0], k.one), c.gridMax[0]);
+            const auto upperY = m.min(m.add(lower[1], k.one), wy1);
+            const auto upperZ = m.min(m.add(lower[2], k.one), wz1);
+            const auto base = m.madd(lower[2], sliceBytes, m.madd(lower[1], rowPitch, m.madd(lower[0], four, originBias)));
+            const auto o000 = m.convts(base);
+            const auto dx = m.convts(m.mul(m.sub(upperX, lower[0]), four));
+            const auto dy = m.convts(m.mul(m.sub(upperY, lower[1]), rowPitch));
+            const auto dz = m.convts(m.mul(m.sub(upperZ, lower[2]), sliceBytes));
+            const auto o010 = m.add(o000, dy);
+            const auto o001 = m.add(o000, dz);
+            const auto o011 = m.add(o001, dy);
+            const std::array<typename M::i4, 8> corner = {o000,           m.add(o000, dx), o010, m.add(o010, dx),
+                                                          o001,           m.add(o001, dx), o011, m.add(o011, dx)};
+            std::array<typename M::u4, 8> texel;
+            for (int j = 0; j < 8; ++j) texel[j] = m.gather4(texture, m.asU4(corner[j]));
+
+            typename M::f4 value[4];
+            for (int ch = 0; ch < 4; ++ch) {
+                typename M::f4 v[8];
+                for (int j = 0; j < 8; ++j) v[j] = m.convtf(m.shuffle(texel[j], texel[j], channel[ch]));
+                typename M::f4 x[4];
+                for (int j = 0; j < 4; ++j) x[j] = m.madd(frac[0], m.sub(v[2 * j + 1], v[2 * j]), v[2 * j]);
+                const auto y0 = m.madd(frac[1], m.sub(x[1], x[0]), x[0]);
+                const auto y1 = m.madd(frac[1], m.sub(x[3], x[2]), x[2]);
+                value[ch] = m.madd(frac[2], m.sub(y1, y0), y0);
+            }
+            typename M::f4 axis[3];
+            for (int a = 0; a < 3; ++a) axis[a] = m.madd(value[a], twoOver255, k.minusOne);
+            const auto A = m.mul(value[3], inverse255);
+            typename M::f4 world[3];
+            for (int a = 0; a < 3; ++a)
+                world[a] = m.madd(c.axisToWorld[a][0], axis[0],
+                                  m.madd(c.axisToWorld[a][1], axis[1], m.mul(c.axisToWorld[a][2], axis[2])));
+            const auto axisLength2 = m.madd(axis[0], axis[0], m.madd(axis[1], axis[1], m.mul(axis[2], axis[2])));
+            const auto worldLength2 =
+                m.madd(world[0], world[0], m.madd(world[1], world[1], m.mul(world[2], world[2])));
+            const auto nDotAxis = m.madd(p.n.x, world[0], m.madd(p.n.y, world[1], m.mul(p.n.z, world[2])));
+            const auto hasAxis = m.bitAnd(m.cmpgt(axisLength2, axisFloor), m.cmpgt(worldLength2, k.zero));
+            const auto cosB = m.sel(k.zero, m.mul(nDotAxis, reciprocalSqrt(m, k, m.max(worldLength2, k.tiny))), hasAxis);
+            const auto o = s.model == Occlusion::Cap ? capOcclusionKernel(m, k, A, cosB) : coneOcclusionKernel(m, k, A, cosB);
+            const std::size_t accAt = tile_detail::accOffset(t, r, i);
+            const auto acc = m.loadF4(t.acc, accAt, 16);
+            m.store(t.acc, accAt, 16, m.nmsub(acc, m.sel(k.zero, o, live), acc));
+            tile_detail::iterationOverhead(m);
+        }
+    }
+}
+
+// ---- pass 5: the AO product to bytes, 16 pixels per quadword ---------------------------------
+// Output quadword q of a row holds tile pixels [16 q - aoLead, 16 q - aoLead + 16), so that
+// the row's bytes sit in the local store at the same offset mod 16 as in main memory (the
+// DMA rule); the AO product rows keep 3 spare groups in front for q = 0. The copies take
+// kUnroll consecutive rows (the buffers have spare rows up to a multiple of kUnroll).
+template <class M>
+void packPass(M& m, const TileView& t) {
+    const auto zero = m.splats(0.0f), one = m.splats(1.0f);
+    const auto scale = m.splats(255.0f), rounding = m.splats(0.5f);
+    const auto lowBytes = m.constU4({0x0c080400u, 0x1c181410u, 0x80808080u, 0x80808080u});
+    const auto halves = m.constU4({0x03020100u, 0x07060504u, 0x13121110u, 0x17161514u});
+    const std::uint32_t leadGroups = t.aoLead / 4;
+    for (std::uint32_t r = 0; r < t.rows; r += M::kCopies) {
+        tile_detail::rowOverhead(m);
+        for (std::uint32_t q = 0; q < t.aoQuadwords; ++q) {
+            const std::size_t at = std::size_t{r} * t.accStride + (4 * q + 3 - leadGroups) * 16;
+            std::array<typename M::u4, 4> bytes;
+            for (std::size_t j = 0; j < 4; ++j) {
+                const auto v = clamp(m, m.loadF4(t.acc, at + 16 * j, t.accStride), zero, one);
+                bytes[j] = m.convtu(m.madd(v, scale, rounding));
+            }
+            const auto lo = m.shuffle(bytes[0], bytes[1], lowBytes);
+            const auto hi = m.shuffle(bytes[2], bytes[3], lowBytes);
+            m.store(t.ao, std::size_t{r} * t.aoStride + 16 * q, t.aoStride, m.shuffle(lo, hi, halves));
+            tile_detail::iterationOverhead(m);
+        }
+    }
+}
+
+// ---- pass 5': no field touched the tile: every AO byte is 255 ----------------------------------
+template <class M>
+void fillPass(M& m, const TileView& t) {
+    const auto ones = m.splats(0xffffffffu);
+    for (std::uint32_t r = 0; r < t.rows; r += M::kCopies) {
+        tile_detail::rowOverhead(m);
+        for (std::uint32_t q = 0; q < t.aoQuadwords; ++q) {
+            m.store(t.ao, std::size_t{r} * t.aoStride + 16 * q, t.aoStride, ones);
+            tile_detail::iterationOverhead(m);
+        }
+    }
+}
+
+}  // namespace aof::spu

@@ -1,0 +1,382 @@
+"""aofield serve through its HTTP API and aofield bake --server: end to end against a local
+bake, the cache, bad requests and limits, bearer tokens.  Every test starts its own server
+on an ephemeral loopback port and stops it."""
+import filecmp
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import unittest
+
+import gltf_writer as gw
+from server_harness import AOFIELD, Server, glb_from_gltf, open_slow_upload, upload_path
+
+
+def run(*args, **kw):
+    return subprocess.run([AOFIELD, *map(str, args)], capture_output=True, text=True, timeout=600, **kw)
+
+
+def two_objects(radius=1.0, res=(6, 6, 6), box_res=(5, 4, 5)):
+    pos, idx = gw.uv_sphere(radius, (0.0, 2.0, 0.0), nu=24, nv=12)
+    bp = [(x, y, z) for x in (-0.5, 0.5) for y in (0.0, 1.0) for z in (-0.5, 0.5)]
+    bi = [0, 1, 3, 0, 3, 2, 4, 6, 7, 4, 7, 5, 0, 4, 5, 0, 5, 1, 2, 3, 7, 2, 7, 6, 0, 2, 6, 0, 6, 4, 1, 5, 7, 1, 7, 3]
+    gp, gi = gw.quad()
+    return gw.document([
+        {"name": "Sphere", "pos": pos, "idx": idx, "extras": {"aofield": {"res": list(res), "padding": 1.0}}},
+        {"name": "Crate", "pos": bp, "idx": bi, "extras": {"aofield": {"res": list(box_res)}},
+         "node": {"translation": [3.0, 0.0, 0.0]}},
+        {"name": "Ground", "pos": gp, "idx": gi}])
+
+
+def manifest_without_timing(path):
+    with open(path) as f:
+        m = json.load(f)
+    m["settings"].pop("gl_context", None)
+    for o in m["objects"]:
+        o.pop("bake_seconds", None)
+    return m
+
+
+class ServerTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+        self.servers = []
+
+    def tearDown(self):
+        for s in self.servers:
+            s.stop()
+        self.tmp.cleanup()
+
+    def server(self, name="data", **kw):
+        s = Server(os.path.join(self.dir, name), **kw)
+        self.servers.append(s)
+        return s.start()
+
+    def scene(self, doc, name="scene.gltf", where=None):
+        path = os.path.join(where or self.dir, name)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        gw.write(path, doc)
+        return path
+
+    def assert_same_bake(self, a, b):
+        self.assertEqual(sorted(os.listdir(a)), sorted(os.listdir(b)))
+        for name in os.listdir(a):
+            if name != "manifest.json":
+                self.assertTrue(filecmp.cmp(os.path.join(a, name), os.path.join(b, name), shallow=False), name)
+        self.assertEqual(manifest_without_timing(os.path.join(a, "manifest.json")),
+                         manifest_without_timing(os.path.join(b, "manifest.json")))
+
+
+class EndToEnd(ServerTest):
+    def test_client_writes_what_a_local_bake_writes(self):
+        scene = self.scene(two_objects())
+        local = os.path.join(self.dir, "local")
+        r = run("bake", scene, "-o", local, "--cube", 8, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        srv = self.server(workers=2)
+        remote = os.path.join(self.dir, "remote")
+        r = run("bake", "--server", srv.url, scene, "-o", remote, "--cube", 8, "--json")
+        self.assertEqual(r.returncode, 0, r.stderr + srv.log())
+        self.assertNotIn("\r", r.stderr)  # no progress bar when stderr is not a terminal
+        summary = json.loads(r.stdout)
+        self.assertEqual(summary["from_cache"], 0)
+        self.assert_same_bake(local, remote)
+        self.assertEqual(sorted(os.listdir(remote)),
+                         ["Crate.aofield", "Crate.aofield.exr", "Sphere.aofield", "Sphere.aofield.exr", "manifest.json"])
+
+        # Again, and from another scene file holding the same objects elsewhere in the world:
+        # object space is what counts, so everything comes from the cache.
+        again = os.path.join(self.dir, "again")
+        r = run("bake", "--server", srv.url, scene, "-o", again, "--cube", 8, "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(json.loads(r.stdout)["from_cache"], 2)
+        self.assert_same_bake(local, again)
+        moved = two_objects()
+        moved["nodes"][1]["translation"] = [-7.0, 1.0, 2.0]
+        other = self.scene(moved, "moved.gltf", os.path.join(self.dir, "elsewhere"))
+        out = os.path.join(self.dir, "moved_out")
+        r = run("bake", "--server", srv.url, other, "-o", out, "--cube", 8, "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(json.loads(r.stdout)["from_cache"], 2)
+        for name in ("Crate.aofield", "Crate.aofield.exr", "Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False), name)
+        m = srv.metrics()
+        self.assertEqual(m['aofield_bakes_total{result="done"}'], 2)  # never baked twice
+        self.assertEqual(m["aofield_cache_hits_total"], 4)
+
+        # The same share of objects as a local --shard bake, through the server.
+        shard_local = os.path.join(self.dir, "shard_local")
+        shard_remote = os.path.join(self.dir, "shard_remote")
+        self.assertEqual(run("bake", scene, "-o", shard_local, "--cube", 8, "--shard", "2/2", "--quiet").returncode, 0)
+        r = run("bake", "--server", srv.url, scene, "-o", shard_remote, "--cube", 8, "--shard", "2/2", "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assert_same_bake(shard_local, shard_remote)
+
+    def test_submit_poll_download_by_path(self):
+        root = os.path.join(self.dir, "root")
+        scene = self.scene(gw.sphere_scene(res=(6, 6, 6)), "scenes/ball.gltf", root)
+        srv = self.server(root=root)
+        status, job = srv.call("POST", "/v1/bakes", {"scene": "scenes/ball.gltf", "cube": 8})
+        self.assertEqual(status, 202, job)
+        self.assertEqual(job["state"], "queued")
+        self.assertEqual(job["progress"]["voxels_total"], 216)
+        job = srv.wait(job["id"])
+        self.assertEqual(job["state"], "done", job)
+        self.assertEqual(job["progress"]["voxels_done"], 216)
+        self.assertEqual(job["eta_seconds"], 0)
+        self.assertEqual(set(job["timings"]), {"queued", "load", "bake", "write"})
+        self.assertGreater(job["timings"]["bake"], 0)
+        self.assertFalse(job["cached"])
+        names = {f["name"]: f for f in job["files"]}
+        self.assertEqual(set(names), {"Sphere.aofield", "Sphere.aofield.exr", "manifest.json"})
+        out = os.path.join(self.dir, "downloaded")
+        os.makedirs(out)
+        for name, f in names.items():
+            status, headers, data = srv.request("GET", "/v1/bakes/%s/files/%s" % (job["id"], name))
+            self.assertEqual(status, 200)
+            self.assertEqual(hashlib.sha256(data).hexdigest(), f["sha256"])
+            self.assertEqual(len(data), f["size"])
+            with open(os.path.join(out, name), "wb") as fh:
+                fh.write(data)
+        local = os.path.join(self.dir, "local")
+        self.assertEqual(run("bake", scene, "-o", local, "--cube", 8, "--quiet").returncode, 0)
+        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
+        with open(os.path.join(out, "manifest.json")) as f:
+            m = json.load(f)
+        self.assertEqual(m["input"]["file"], "scenes/ball.gltf")
+        self.assertEqual(m["objects"][0]["sha256"]["Sphere.aofield"], names["Sphere.aofield"]["sha256"])
+
+        # An identical request is answered from the cache at once.
+        t = time.time()
+        status, cached = srv.call("POST", "/v1/bakes", {"scene": "scenes/ball.gltf", "cube": 8})
+        self.assertEqual(status, 200, cached)
+        self.assertLess(time.time() - t, 5)
+        self.assertEqual(cached["state"], "done")
+        self.assertTrue(cached["cached"])
+        self.assertNotEqual(cached["id"], job["id"])
+        self.assertEqual({f["name"]: f["sha256"] for f in cached["files"] if f["name"] != "manifest.json"},
+                         {n: f["sha256"] for n, f in names.items() if n != "manifest.json"})
+
+        status, health = srv.call("GET", "/v1/health")
+        self.assertEqual((status, health["status"]), (200, "ok"))
+        status, listing = srv.call("GET", "/v1/bakes")
+        self.assertEqual([j["id"] for j in listing["jobs"]], [cached["id"], job["id"]])
+        status, _, text = srv.request("GET", "/metrics")
+        text = text.decode()
+        for name, kind in (("aofield_queue_depth", "gauge"), ("aofield_jobs", "gauge"),
+                           ("aofield_voxels_per_second", "gauge"), ("aofield_cache_hits_total", "counter"),
+                           ("aofield_cache_misses_total", "counter")):
+            self.assertIn("# HELP %s " % name, text)
+            self.assertIn("# TYPE %s %s\n" % (name, kind), text)
+        self.assertIn('aofield_jobs{state="done"} 2\n', text)
+
+    def test_progress_bar_on_a_terminal(self):
+        import pty
+        scene = self.scene(gw.sphere_scene(res=(6, 6, 6)))
+        srv = self.server()
+        master, slave = pty.openpty()
+        try:
+            p = subprocess.Popen([AOFIELD, "bake", "--server", srv.url, scene, "-o", os.path.join(self.dir, "o"),
+                                  "--cube", "8"], stdout=subprocess.DEVNULL, stderr=slave)
+            os.close(slave)
+            slave = None
+            seen = b""
+            while True:
+                try:
+                    chunk = os.read(master, 4096)
+                except OSError:  # the terminal closed
+                    break
+                if not chunk:
+                    break
+                seen += chunk
+            self.assertEqual(p.wait(timeout=120), 0, seen)
+        finally:
+            if slave is not None:
+                os.close(slave)
+            os.close(master)
+        self.assertIn(b"\r[", seen)
+        self.assertIn(b"216/216 voxels", seen)
+
+    def test_upload_api(self):
+        srv = self.server()
+        glb = glb_from_gltf(gw.sphere_scene(res=(5, 5, 5)))
+        status, job = srv.call("POST", upload_path(cube=8, name="ball.glb"), raw=glb, content_type="model/gltf-binary")
+        self.assertEqual(status, 202, job)
+        job = srv.wait(job["id"])
+        self.assertEqual(job["state"], "done")
+        self.assertEqual(job["scene"], "ball.glb")
+        status, again = srv.call("POST", upload_path(cube=8), raw=glb, content_type="application/octet-stream")
+        self.assertEqual(status, 200, again)
+        self.assertTrue(again["cached"])
+
+
+class BadRequests(ServerTest):
+    def test_each_limit_and_malformed_case(self):
+        root = os.path.join(self.dir, "root")
+        self.scene(gw.sphere_scene(res=(6, 6, 6)), "ok.gltf", root)
+        self.scene(gw.sphere_scene(res=(10, 10, 10)), "slow.gltf", root)
+        self.scene(gw.sphere_scene(res=(9, 9, 9)), "slow2.gltf", root)
+        outside = self.scene(gw.sphere_scene(), "outside.gltf", os.path.join(self.dir, "elsewhere"))
+        os.symlink(outside, os.path.join(root, "escape.gltf"))
+        os.symlink(os.path.dirname(outside), os.path.join(root, "linkdir"))
+        doc = gw.sphere_scene()
+        with open(os.path.join(self.dir, "elsewhere", "secret.bin"), "wb") as f:
+            f.write(b"\0" * 64)
+        doc["buffers"][0]["uri"] = "../elsewhere/secret.bin"
+        self.scene(doc, "leaky.gltf", root)
+        srv = self.server(root=root, extra=["--max-body", "64K", "--max-job-voxels", "1000", "--max-queue", "1",
+                                            "--max-uploads", "1"])
+
+        def refused(expect, method, path, obj=None, raw=None, content_type="application/json", contains=None):
+            status, body = srv.call(method, path, obj, raw=raw, content_type=content_type)
+            self.assertEqual(status, expect, (path, obj, body))
+            self.assertIsInstance(body, dict, body)
+            self.assertIsInstance(body.get("error"), str)
+            if contains:
+                self.assertIn(contains, body["error"])
+            return body["error"]
+
+        post = lambda expect, obj, **kw: refused(expect, "POST", "/v1/bakes", obj, **kw)
+        # malformed JSON, wrong types, unknown fields
+        post(400, None, raw="{not json", contains="not valid JSON")
+        post(400, None, raw="[1, 2]", contains="JSON object")
+        post(400, {"objects": ["Sphere"]}, contains="'scene' is required")
+        post(400, {"scene": 7}, contains="'scene' must be a string")
+        post(400, {"scene": "ok.gltf", "res": "6,6,6"}, contains="'res'")
+        post(400, {"scene": "ok.gltf", "res": [6, 6]}, contains="'res'")
+        post(400, {"scene": "ok.gltf", "cube": "8"}, contains="'cube' must be an integer")
+        post(400, {"scene": "ok.gltf", "cube": 2}, contains="'cube' must be in")
+        post(400, {"scene": "ok.gltf", "padding": -1}, contains="'padding'")
+        post(400, {"scene": "ok.gltf", "boundary": "soft"}, contains="'boundary'")
+        post(400, {"scene": "ok.gltf", "objects": "Sphere"}, contains="'objects'")
+        post(400, {"scene": "ok.gltf", "colour": "red"}, contains="unknown field 'colour'")
+        post(400, {"scene": "ok.gltf", "objects": ["Nope"]}, contains="no node named 'Nope'")
+        # paths: traversal, absolute, symlinks, missing, external buffers
+        post(403, {"scene": "../elsewhere/outside.gltf"}, contains="'..'")
+        post(403, {"scene": "sub/../../elsewhere/outside.gltf"}, contains="'..'")
+        post(403, {"scene": "../../../../../../etc/passwd"}, contains="'..'")
+        post(403, {"scene": outside}, contains="outside")
+        post(403, {"scene": "/etc/passwd"}, contains="outside")
+        post(403, {"scene": "escape.gltf"}, contains="symlink")
+        post(403, {"scene": "linkdir/outside.gltf"}, contains="symlink")
+        post(403, {"scene": "leaky.gltf"}, contains="outside")
+        post(404, {"scene": "missing.gltf"}, contains="not found")
+        post(400, {"scene": "notes.txt"}, contains=".glb or .gltf")
+        # limits: body size, voxels per job, content type, uploads
+        post(413, None, raw="x" * 70000, content_type="model/gltf-binary", contains="--max-body")
+        post(413, {"scene": "ok.gltf", "objects": ["Sphere"] * 9000}, contains="--max-body")
+        post(422, {"scene": "ok.gltf", "res": [11, 10, 10]}, contains="--max-job-voxels")
+        post(415, None, raw="scene=ok.gltf", content_type="application/x-www-form-urlencoded", contains="Content-Type")
+        refused(400, "POST", upload_path(cube=8), raw=b"not a glb at all", content_type="model/gltf-binary",
+                contains="not a GLB")
+        external = glb_from_gltf(gw.sphere_scene())
+        leaky_doc = gw.sphere_scene()
+        leaky_doc["buffers"].append({"uri": "/etc/passwd", "byteLength": 10})
+        refused(400, "POST", upload_path(), raw=glb_from_gltf(leaky_doc), content_type="model/gltf-binary",
+                contains="embed")
+        refused(400, "POST", upload_path(colour="red"), raw=external, content_type="model/gltf-binary",
+                contains="unknown query parameter")
+        refused(400, "POST", upload_path(res=(4, 4)), raw=external, content_type="model/gltf-binary", contains="'res'")
+        refused(400, "POST", "/v1/bakes?cube=8", {"scene": "ok.gltf"}, contains="query parameters")
+        slow = open_slow_upload(srv.port)
+        try:
+            deadline = time.time() + 10
+            while srv.metrics()["aofield_uploads_in_flight"] < 1:
+                self.assertLess(time.time(), deadline)
+                time.sleep(0.02)
+            refused(429, "POST", upload_path(), raw=external, content_type="model/gltf-binary",
+                    contains="--max-uploads")
+        finally:
+            slow.close()
+        # the queue: one job queued or running at a time
+        status, first = srv.call("POST", "/v1/bakes", {"scene": "slow.gltf", "cube": 32})
+        self.assertEqual(status, 202, first)
+        post(429, {"scene": "slow2.gltf", "cube": 32}, contains="--max-queue")
+        self.assertEqual(srv.call("DELETE", "/v1/bakes/" + first["id"])[0], 200)
+        # unknown ids and endpoints, files of unfinished jobs, cancelling finished ones
+        refused(404, "GET", "/v1/bakes/0123456789abcdef0123456789abcdef", contains="no job")
+        refused(404, "GET", "/v1/nothing-here", contains="no such endpoint")
+        refused(409, "GET", "/v1/bakes/%s/files/Sphere.aofield" % first["id"], contains="cancelled")
+        refused(409, "DELETE", "/v1/bakes/" + first["id"], contains="already cancelled")
+
+        # still serving: a good job goes through
+        status, job = srv.call("POST", "/v1/bakes", {"scene": "ok.gltf", "cube": 8})
+        self.assertEqual(status, 202, job)
+        self.assertEqual(srv.wait(job["id"])["state"], "done")
+        refused(404, "GET", "/v1/bakes/%s/files/nope.bin" % job["id"], contains="no file")
+        self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
+        self.assertIsNotNone(srv.proc.poll() is None)
+
+    def test_no_root_means_uploads_only(self):
+        srv = self.server()
+        status, body = srv.call("POST", "/v1/bakes", {"scene": "a.gltf"})
+        self.assertEqual(status, 403, body)
+        self.assertIn("no --root", body["error"])
+
+
+class Access(ServerTest):
+    def test_non_loopback_needs_a_token(self):
+        r = run("serve", "--listen", "0.0.0.0:0", "--data", os.path.join(self.dir, "d"))
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("--token-file", r.stderr)
+        self.assertIn("other machines", r.stderr)
+        for bad in ("8765", "example.com:80", "127.0.0.1:99999"):
+            r = run("serve", "--listen", bad, "--data", os.path.join(self.dir, "d"))
+            self.assertNotEqual(r.returncode, 0)
+            self.assertIn("--listen", r.stderr)
+
+    def test_bearer_token(self):
+        token_file = os.path.join(self.dir, "token")
+        with open(token_file, "w") as f:
+            f.write("correct-horse-battery\n")
+        wrong_file = os.path.join(self.dir, "wrong")
+        with open(wrong_file, "w") as f:
+            f.write("wrong\n")
+        srv = self.server(extra=["--token-file", token_file])
+        status, body = srv.call("GET", "/v1/bakes")
+        self.assertEqual(status, 401, body)
+        self.assertIn("bearer token", body["error"])
+        self.assertEqual(srv.call("GET", "/metrics", headers={"Authorization": "Bearer wrong"})[0], 401)
+        self.assertEqual(srv.call("GET", "/v1/bakes", headers={"Authorization": "Bearer correct-horse-battery"})[0], 200)
+        self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
+        glb = glb_from_gltf(gw.sphere_scene(res=(4, 4, 4)))
+        status, body = srv.call("POST", upload_path(), raw=glb, content_type="model/gltf-binary")
+        self.assertEqual(status, 401, body)
+        scene = self.scene(gw.sphere_scene(res=(4, 4, 4)))
+        out = os.path.join(self.dir, "out")
+        r = run("bake", "--server", srv.url, scene, "-o", out, "--cube", 8)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("401", r.stderr)
+        self.assertFalse(os.path.exists(out))
+        r = run("bake", "--server", srv.url, "--token-file", wrong_file, scene, "-o", out, "--cube", 8)
+        self.assertNotEqual(r.returncode, 0)
+        r = run("bake", "--server", srv.url, "--token-file", token_file, scene, "-o", out, "--cube", 8, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertTrue(os.path.exists(os.path.join(out, "Sphere.aofield")))
+
+    def test_one_server_per_data_directory(self):
+        self.server()
+        r = run("serve", "--listen", "127.0.0.1:0", "--data", os.path.join(self.dir, "data"))
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("in use by another aofield serve", r.stderr)
+
+    def test_client_errors(self):
+        scene = self.scene(gw.sphere_scene(res=(4, 4, 4)))
+        out = os.path.join(self.dir, "out")
+        r = run("bake", "--server", "http://127.0.0.1:1", scene, "-o", out)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("cannot reach the bake server", r.stderr)
+        r = run("bake", "--server", "ftp://x", scene, "-o", out)
+        self.assertIn("--server", r.stderr)
+        r = run("bake", "--server", "http://127.0.0.1:1", "--threads", 2, scene, "-o", out)
+        self.assertIn("--threads", r.stderr)
+        self.assertFalse(os.path.exists(out))
+
+
+if __name__ == "__main__":
+    unittest.main()
