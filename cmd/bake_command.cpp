@@ -28,6 +28,7 @@ struct BakeArgs {
   int threads = 1;
   std::string method{bake::toString(bake::BakeOptions{}.method)};  // the server's defaults too
   std::string boundary{toString(bake::BakeOptions{}.boundary)};
+  double lodError = bake::BakeOptions{}.lodErrorTexels;
   bool quiet = false;
   bool json = false;
   std::string server;
@@ -78,6 +79,9 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--threads", args->threads, "Worker threads, each with its own GL context")
       ->capture_default_str();
   c->add_option("--method", args->method, "Bake method: " + bake::methodNames())
+      ->capture_default_str();
+  c->add_option("--lod-error", args->lodError,
+                 "raster: use a simplified mesh where its error stays under this many cubemap texels (0 = off)")
       ->capture_default_str();
   c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")
       ->capture_default_str();
@@ -139,6 +143,8 @@ Action addBakeCommand(CLI::App& app) {
     if (!method)
       throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
     o.method = *method;
+    if (!(args->lodError >= 0.0 && args->lodError <= 8.0)) throw Error("--lod-error must be between 0 and 8 texels");
+    o.lodErrorTexels = args->lodError;
     auto boundary = parseBoundary(args->boundary);
     if (!boundary) throw Error("--boundary '" + args->boundary + "': expected fade, max or none");
     o.boundary = *boundary;
