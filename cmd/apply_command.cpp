@@ -24,7 +24,7 @@ Action addApplyCommand(CLI::App& app) {
     int bench = 0;
     int spus = 6, tile = 64, lsKib = 256;
     std::string trace, stats;
-    bool countCycles = false;
+    bool countCycles = false, normalsOnDemand = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* c = app.add_subcommand("apply", "Apply baked AO fields to a G-buffer");
@@ -48,7 +48,9 @@ Action addApplyCommand(CLI::App& app) {
           ->capture_default_str(),
       c->add_option("--trace", a->trace, "spu: write the frame's simulated timeline (Chrome trace JSON)"),
       c->add_option("--stats", a->stats, "spu: write per-job and frame statistics (JSON)"),
-      c->add_flag("--count-cycles", a->countCycles, "spu: count every job's cycles instead of the per-loop model")};
+      c->add_flag("--count-cycles", a->countCycles, "spu: count every job's cycles instead of the per-loop model"),
+      c->add_flag("--normals-on-demand", a->normalsOnDemand,
+                  "spu: fetch normals and object ids only for tiles a field survives in, not with the depth")};
   return [a, spuOptions]() {
     apply::ApplySettings s;
     auto model = apply::parseModel(a->model);
@@ -80,6 +82,7 @@ Action addApplyCommand(CLI::App& app) {
       spuOptionValues.tile = static_cast<uint32_t>(a->tile);
       spuOptionValues.lsKib = static_cast<uint32_t>(a->lsKib);
       spuOptionValues.countCycles = a->countCycles;
+      spuOptionValues.prefetchNormals = !a->normalsOnDemand;
     } else {
       for (const CLI::Option* o : spuOptions)
         if (o->count() > 0) throw Error(o->get_name() + " applies only to --engine spu");

@@ -28,6 +28,7 @@ void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields, c
     gbuffer_ = &gbuffer;
     fieldsLoaded_ = fields.fields.size();
     frame_ = layOutFrame(gbuffer, fields, settings, options_.tile);
+    frame_->layout.prefetchNormals = options_.prefetchNormals;
     const Occlusion model = frame_->layout.settings.model;
     if (!options_.countCycles && (!costs_ || costs_->model != model)) costs_ = KernelCosts::calibrate(model);
 }
@@ -95,6 +96,7 @@ AoImage SpuEngine::run() {
     stats_.fieldsLoaded = static_cast<std::uint32_t>(fieldsLoaded_);
     stats_.fieldsInTable = layout.fieldCount;
     stats_.countedEveryJob = options_.countCycles;
+    stats_.normalsPrefetched = options_.prefetchNormals;
     traces_ = std::move(traces);
 
     const GBuffer& g = *gbuffer_;

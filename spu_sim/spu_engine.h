@@ -28,6 +28,10 @@ struct SpuEngineOptions {
     // Count every job's cycles on the CountingMachine (slower on the host) rather than
     // taking them from the per-loop model (kernel_costs.h); both give the same cycles to ~1%.
     bool countCycles = false;
+    // Normals and receiver classes are prefetched with the depth (double-buffered) by every
+    // tile job; false: fetched only by a tile where a field survives culling, which saves
+    // 60% of the G-buffer traffic of the tiles without fields and makes the others wait once.
+    bool prefetchNormals = true;
     std::uint32_t hostThreads = 0;  // 0: min(spus, host cores)
 };
 

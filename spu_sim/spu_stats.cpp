@@ -102,6 +102,7 @@ nlohmann::json toJson(const SpuFrameStats& s) {
             {"fields_loaded", s.fieldsLoaded},
             {"fields_in_table", s.fieldsInTable},
             {"cycles", s.countedEveryJob ? "counted per job" : "per-loop model"},
+            {"normals", s.normalsPrefetched ? "prefetched" : "on demand"},
             {"frame_cycles", s.frameCycles},
             {"frame_ms", s.frameMs},
             {"utilisation", s.utilisation},

@@ -30,6 +30,7 @@ struct SpuFrameStats {
     double clockHz = 0;
     std::uint32_t fieldsLoaded = 0, fieldsInTable = 0;
     bool countedEveryJob = false;  // cycles counted per job (true) or from the per-loop model
+    bool normalsPrefetched = true;
     double frameCycles = 0, frameMs = 0, utilisation = 0, dmaWaitShare = 0;
     std::vector<SpuJobStats> jobs;
     std::vector<SpuTiming> perSpu;

@@ -243,32 +243,60 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     summary.width = g.width;
     summary.height = g.height;
 
-    // ---- local store: what culling needs for this tile and the next (arriving meanwhile) ----
+    // ---- local store: the prefetchable inputs for this tile and the next (arriving meanwhile) --
+    const bool prefetchNormals = frame.prefetchNormals;
     const std::uint32_t inputBytes = g.height * g.inputStride;
     const std::uint32_t classBytes = g.height * g.classStride;
     const std::uint32_t cullBytes = frame.fieldCount * static_cast<std::uint32_t>(sizeof(FieldCullRecord));
-    const std::uint32_t inputListElements = g.height + ceilDiv(cullBytes, kMaxDmaTransferBytes);
+    const std::uint32_t inputListElements =
+        (prefetchNormals ? 3 : 1) * g.height + ceilDiv(cullBytes, kMaxDmaTransferBytes);
     const LsBuffer depth = ls.allocate("depth", inputBytes, 128);
+    LsBuffer normals, classes;
+    if (prefetchNormals) {
+        normals = ls.allocate("normals", inputBytes, 128);
+        classes = ls.allocate("receiver classes", classBytes, 128);
+    }
     const LsBuffer cullTable = cullBytes ? ls.allocate("field cull table", cullBytes, 128) : LsBuffer{};
     const LsBuffer inputLists = ls.allocate("input DMA lists", inputListElements * sizeof(DmaListElement), 16);
     ls.allocate("depth (next tile)", inputBytes, 128);
+    if (prefetchNormals) {
+        ls.allocate("normals (next tile)", inputBytes, 128);
+        ls.allocate("receiver classes (next tile)", classBytes, 128);
+    }
     if (cullBytes) ls.allocate("field cull table (next tile)", cullBytes, 128);
     ls.allocate("input DMA lists (next tile)", inputListElements * sizeof(DmaListElement), 16);
     const LsBuffer acc = ls.allocate("AO product", (g.height + g.spareRows) * g.accStride, 128);
     const LsBuffer aoBytes = ls.allocate("AO bytes", (g.height + g.spareRows) * g.aoStride, 128);
     ls.allocate("AO bytes (previous tile, in flight)", g.height * g.aoStride, 128);
 
-    // ---- prefetchable input: depth (a list, a row per element) and the cull table -----------
+    // One list element per row of a G-buffer plane.
+    auto appendRows = [&](std::vector<DmaListElement>& list, Ea plane, std::uint32_t pitch, std::uint32_t rowBytes,
+                          std::uint32_t firstByte) {
+        for (std::uint32_t r = 0; r < g.height; ++r)
+            list.push_back({rowBytes, lowWord(plane + Ea{g.y0 + r} * pitch + firstByte)});
+    };
+    auto appendNormalAndClassRows = [&](std::vector<DmaListElement>& list) {
+        appendRows(list, frame.normalEa, frame.normalPitch, g.inputStride, g.x0 * 4);
+        appendRows(list, frame.classEa, frame.classPitch, g.classStride, g.x0 * 2 - g.classLead);
+    };
+    auto getNormalsAndClasses = [&](std::span<const DmaListElement> lists, std::uint32_t tag) {
+        mfc.getl(normals, 0, highWord(frame.normalEa), lists.subspan(0, g.height), tag, "normals");
+        mfc.getl(classes, 0, highWord(frame.classEa), lists.subspan(g.height, g.height), tag, "receiver classes");
+    };
+
+    // ---- prefetchable input: depth (and normals, classes) a row per list element; the cull table
     {
         std::vector<DmaListElement> lists;
-        for (std::uint32_t r = 0; r < g.height; ++r)
-            lists.push_back({g.inputStride, lowWord(frame.depthEa + Ea{g.y0 + r} * frame.depthPitch + g.x0 * 4)});
+        appendRows(lists, frame.depthEa, frame.depthPitch, g.inputStride, g.x0 * 4);
+        if (prefetchNormals) appendNormalAndClassRows(lists);
         if (cullBytes) appendChunks(lists, frame.cullTableEa, cullBytes);
         const std::span<const DmaListElement> all = placeList(ls, inputLists, 0, lists);
+        const std::uint32_t planes = prefetchNormals ? 3 : 1;
         Mfc::PrefetchableInput prefetch(mfc);
         mfc.getl(depth, 0, highWord(frame.depthEa), all.subspan(0, g.height), kTagInputs, "depth");
+        if (prefetchNormals) getNormalsAndClasses(all.subspan(g.height, 2 * g.height), kTagInputs);
         if (cullBytes)
-            mfc.getl(cullTable, 0, highWord(frame.cullTableEa), all.subspan(g.height), kTagInputs,
+            mfc.getl(cullTable, 0, highWord(frame.cullTableEa), all.subspan(planes * g.height), kTagInputs,
                      "field cull table");
     }
     mfc.waitTags(1u << kTagInputs);
@@ -336,30 +364,26 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     }
     summary.fieldsSurvived = static_cast<std::uint32_t>(survivors.size());
 
-    // ---- a field survives: normals, classes and the survivors' records, then the textures ----
-    // Most tiles have no field, so these are not prefetched with the depth: a tile with a
-    // field waits for them once, a tile without one never moves them.
+    // ---- a field survives: the survivors' records (and the normals and classes when they are
+    // fetched on demand: a tile with a field then waits for them once, a tile without one
+    // never moves them), then the textures.
     if (!survivors.empty()) {
         const std::uint32_t n = static_cast<std::uint32_t>(survivors.size());
-        const LsBuffer normals = ls.allocate("normals", inputBytes, 128);
-        const LsBuffer classes = ls.allocate("receiver classes", classBytes, 128);
+        if (!prefetchNormals) {
+            normals = ls.allocate("normals", inputBytes, 128);
+            classes = ls.allocate("receiver classes", classBytes, 128);
+        }
+        const std::uint32_t rowElements = prefetchNormals ? 0 : 2 * g.height;
         const LsBuffer records = ls.allocate("field records", n * sizeof(FieldEvalRecord), 128);
-        const LsBuffer fieldLists = ls.allocate("normal, class and record DMA lists",
-                                                (2 * g.height + n) * sizeof(DmaListElement), 16);
+        const LsBuffer fieldLists = ls.allocate("field input DMA lists", (rowElements + n) * sizeof(DmaListElement), 16);
         std::vector<DmaListElement> list;
-        for (std::uint32_t r = 0; r < g.height; ++r)
-            list.push_back({g.inputStride, lowWord(frame.normalEa + Ea{g.y0 + r} * frame.normalPitch + g.x0 * 4)});
-        for (std::uint32_t r = 0; r < g.height; ++r)
-            list.push_back({g.classStride, lowWord(frame.classEa + Ea{g.y0 + r} * frame.classPitch +
-                                                   (g.x0 * 2 - g.classLead))});
+        if (!prefetchNormals) appendNormalAndClassRows(list);
         for (const Survivor& s : survivors)
             list.push_back({static_cast<std::uint32_t>(sizeof(FieldEvalRecord)),
                             lowWord(frame.evalTableEa + Ea{s.entry} * sizeof(FieldEvalRecord))});
         const std::span<const DmaListElement> all = placeList(ls, fieldLists, 0, list);
-        mfc.getl(normals, 0, highWord(frame.normalEa), all.subspan(0, g.height), kTagFieldInputs, "normals");
-        mfc.getl(classes, 0, highWord(frame.classEa), all.subspan(g.height, g.height), kTagFieldInputs,
-                 "receiver classes");
-        mfc.getl(records, 0, highWord(frame.evalTableEa), all.subspan(2 * g.height), kTagFieldInputs, "field records");
+        if (!prefetchNormals) getNormalsAndClasses(all, kTagFieldInputs);
+        mfc.getl(records, 0, highWord(frame.evalTableEa), all.subspan(rowElements), kTagFieldInputs, "field records");
         mfc.waitTags(1u << kTagFieldInputs);
         view.normal = ls.span<const std::byte>(normals);
         view.ids = ls.span<const std::byte>(classes);

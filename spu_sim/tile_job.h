@@ -27,6 +27,9 @@ struct FrameLayout {
     std::uint32_t fieldCount = 0;  // in the table
     float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
     FieldPassSettings settings;
+    // Normals and classes arrive with the depth, double-buffered (true), or only for a tile
+    // where a field survives culling (false).
+    bool prefetchNormals = true;
 
     std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
     std::uint32_t tilesY() const { return (height + tile - 1) / tile; }

@@ -67,14 +67,20 @@ namespace {
 TEST(SpuCulling, NoFieldsMeansNoFieldDmaAndNoOcclusion) {
     const test::BakedScene& baked = test::bakedScene("box_plane");
     const GBuffer g = test::renderGBuffer(baked, "0", 96, 54);
-    auto engine = makeSpuEngine();
-    engine->prepare(g, apply::FieldSet{}, {});
-    const AoImage ao = engine->run();
-    for (std::size_t i = 0; i < ao.ao.size(); ++i) EXPECT_EQ(ao.ao[i], 1.0f);
-    for (const JobTrace& trace : engine->traces()) {
-        for (const TraceOp& op : trace.ops) {
-            if (const auto* c = std::get_if<DmaCommandOp>(&op.op)) {
-                EXPECT_TRUE(c->label == "depth" || c->label.starts_with("AO bytes")) << c->label;
+    for (bool prefetchNormals : {true, false}) {
+        SpuEngineOptions o;
+        o.prefetchNormals = prefetchNormals;
+        auto engine = makeSpuEngine(o);
+        engine->prepare(g, apply::FieldSet{}, {});
+        const AoImage ao = engine->run();
+        for (std::size_t i = 0; i < ao.ao.size(); ++i) EXPECT_EQ(ao.ao[i], 1.0f);
+        for (const JobTrace& trace : engine->traces()) {
+            for (const TraceOp& op : trace.ops) {
+                if (const auto* c = std::get_if<DmaCommandOp>(&op.op)) {
+                    const bool gbuffer = c->label == "depth" || (prefetchNormals && (c->label == "normals" ||
+                                                                                     c->label == "receiver classes"));
+                    EXPECT_TRUE(gbuffer || c->label.starts_with("AO bytes")) << c->label;
+                }
             }
         }
     }

@@ -61,6 +61,7 @@ TEST(SpuEngine, MatchesTheReferenceWithTheConeModelAndOffsetsEverywhere) {
             for (std::uint32_t tile : {12u, 40u}) {
                 SpuEngineOptions o;
                 o.tile = tile;
+                o.prefetchNormals = tile == 40;  // and normals fetched on demand
                 auto engine = makeSpuEngine(o);
                 engine->prepare(g, fields, s);
                 const test::Difference d = difference(reference, engine->run());

@@ -85,7 +85,7 @@ TEST(SpuLocalStore, BakedFieldsStreamWhenTheStoreIsSmall) {
     const test::BakedScene& baked = bakedScene("street");
     const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
     const apply::FieldSet fields = apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
-    expectStreamedAndCorrect(fields, g, 16, 44);  // about 3 KiB left for texture slots
+    expectStreamedAndCorrect(fields, g, 16, 46);  // about 3 KiB left for texture slots
 }
 
 }  // namespace

@@ -54,7 +54,7 @@ TEST(SpuTiming, TheLoopModelAgreesWithCountingEveryJob) {
     const test::BakedScene& baked = test::bakedScene("street");
     const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
     const apply::FieldSet fields = apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
-    for (const auto& [tile, lsKib] : {std::pair{32u, 256u}, std::pair{16u, 44u}}) {  // 44 KiB: fields streamed
+    for (const auto& [tile, lsKib] : {std::pair{32u, 256u}, std::pair{16u, 46u}}) {  // 46 KiB: fields streamed
         SpuEngineOptions o;
         o.tile = tile;
         o.lsKib = lsKib;
