@@ -27,6 +27,12 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(GLES REQUIRED IMPORTED_TARGET glesv2)
+# libsquish (DXT5 for decals): Debian's libsquish.pc has an empty prefix, so find it directly.
+find_path(SQUISH_INCLUDE_DIR squish.h REQUIRED)
+find_library(SQUISH_LIBRARY squish REQUIRED)
+add_library(squish::squish UNKNOWN IMPORTED)
+set_target_properties(squish::squish PROPERTIES IMPORTED_LOCATION ${SQUISH_LIBRARY}
+                      INTERFACE_INCLUDE_DIRECTORIES ${SQUISH_INCLUDE_DIR})
 find_package(glm REQUIRED)
 find_package(OpenEXR 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
