@@ -53,7 +53,10 @@ void expectEnginesAgree(const Baked& b, const std::string& camera, const ApplySe
   size_t compared = 0;
   const double worst = maxDifference(r, q, &compared);
   EXPECT_GT(compared, 1000u);
-  EXPECT_LE(worst, 1.0 / 255) << "model " << toString(s.model) << " format " << toString(s.format);
+  // Fields: both engines read the same bytes.  Decals: GL decodes the DXT5 blocks itself,
+  // and Mesa's decoder and libsquish's differ by up to 1/255 per channel (the contract's 2/255).
+  const double tolerance = fields.decals.empty() ? 1.0 / 255 : 2.0 / 255;
+  EXPECT_LE(worst, tolerance) << "model " << toString(s.model) << " format " << toString(s.format);
   double occluded = 0;
   for (size_t i = 0; i < r.ao.size(); ++i) occluded += r.valid[i] > 0.5f && r.ao[i] < 0.99f;
   EXPECT_GT(occluded, 100) << "the test image shows almost no occlusion";

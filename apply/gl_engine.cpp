@@ -17,6 +17,7 @@ namespace aof::apply {
 namespace {
 
 constexpr int kMaskWidth = 4096;
+constexpr GLenum kCompressedRgbaDxt5 = 0x83F3;  // GL_COMPRESSED_RGBA_S3TC_DXT5_EXT
 
 struct FieldResources {
   gl::Texture volume, mask;
@@ -27,9 +28,14 @@ class GlEngine final : public Engine {
   explicit GlEngine(gl::Context& ctx) : ctx_(ctx), gl_(ctx.api()) {
     if (ctx.isGles() && !ctx.hasExtension("GL_EXT_float_blend"))
       throw Error("gl engine: the context cannot blend float render targets (GL_EXT_float_blend)");
-    for (int fmt = 0; fmt < 2; ++fmt)
+    for (int fmt = 0; fmt < 2; ++fmt) {
       programs_[fmt] = gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_field.frag"},
                                         {std::string("FIELD_FLOAT ") + (fmt ? "1" : "0")});
+      decalPrograms_[fmt] = gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_decal.frag"},
+                                             {std::string("DECAL_FLOAT ") + (fmt ? "1" : "0")});
+    }
+    // DXT5 blocks go to GL as they are stored where the context can sample them.
+    dxt5_ = ctx.hasExtension("GL_EXT_texture_compression_s3tc") || ctx.hasExtension("GL_ANGLE_texture_compression_dxt5");
   }
   std::string_view name() const override { return "gl"; }
 
@@ -89,15 +95,30 @@ class GlEngine final : public Engine {
         gl_.TexStorage3D(GL_TEXTURE_3D, 1, GL_RGBA32F, f.res.x, f.res.y, f.res.z);
         gl_.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, f.res.x, f.res.y, f.res.z, GL_RGBA, GL_FLOAT, f.voxels.data());
       }
-      const int maskH = static_cast<int>((f.isSelf.size() + kMaskWidth - 1) / kMaskWidth);
-      std::vector<uint8_t> mask(static_cast<size_t>(kMaskWidth) * std::max(maskH, 1), 0);
-      std::copy(f.isSelf.begin(), f.isSelf.end(), mask.begin());
-      gl_.BindTexture(GL_TEXTURE_2D, r.mask.id());
-      gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8UI, kMaskWidth, std::max(maskH, 1));
-      gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kMaskWidth, std::max(maskH, 1), GL_RED_INTEGER, GL_UNSIGNED_BYTE, mask.data());
+      uploadMask(r.mask, f.isSelf);
       resources_.push_back(std::move(r));
-      appendBox(f, eye, viewProjection, clip);
+      appendBox(f.box, f.worldFromObject, eye, viewProjection, clip);
+    }
+    decalResources_.clear();
+    for (const DecalInstance& d : fields.decals) {
+      FieldResources r{gl::Texture(gl_), gl::Texture(gl_)};
+      gl_.BindTexture(GL_TEXTURE_2D, r.volume.id());
+      if (d.format == FieldFormat::Float) {
+        gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, d.res.x, d.res.y);
+        gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_FLOAT, d.layers.data());
+      } else if (dxt5_) {
+        gl_.CompressedTexImage2D(GL_TEXTURE_2D, 0, kCompressedRgbaDxt5, d.res.x, d.res.y, 0,
+                                 static_cast<GLsizei>(d.dxt5.blocks.size()), d.dxt5.blocks.data());
+        gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+      } else {
+        gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, d.res.x, d.res.y);
+        gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_UNSIGNED_BYTE, d.texels.data());
+      }
+      uploadMask(r.mask, d.isSelf);
+      decalResources_.push_back(std::move(r));
+      appendBox(Box{{0.0, 0.0, -kDecalBelow}, {1.0, 1.0, 1.0}}, d.worldFromDecal, eye, viewProjection, clip);
     }
     boxes_ = gl::Buffer(gl_);
     vao_ = gl::VertexArray(gl_);
@@ -155,6 +176,27 @@ class GlEngine final : public Engine {
       gl_.CullFace(glm::determinant(glm::dmat3(f.worldFromObject)) < 0 ? GL_BACK : GL_FRONT);
       gl_.DrawArrays(GL_TRIANGLES, static_cast<GLint>(36 * k), 36);
     }
+    for (size_t k = 0; k < fields_->decals.size(); ++k) {
+      const DecalInstance& d = fields_->decals[k];
+      const GLuint p = decalPrograms_[d.format == FieldFormat::Float ? 1 : 0].id();
+      gl_.UseProgram(p);
+      bindTexture(p, "normalDepth", 0, GL_TEXTURE_2D, normalDepth_.id());
+      bindTexture(p, "objectIds", 1, GL_TEXTURE_2D, objectIds_.id());
+      bindTexture(p, "selfMask", 2, GL_TEXTURE_2D, decalResources_[k].mask.id());
+      bindTexture(p, "decal", 3, GL_TEXTURE_2D, decalResources_[k].volume.id());
+      gl_.Uniform1i(gl_.GetUniformLocation(p, "selfMaskWidth"), kMaskWidth);
+      gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(w), static_cast<float>(h));
+      gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"), static_cast<float>(std::tan(0.5 * g.camera.yfov)));
+      const glm::mat4 decalFromCamera(d.decalFromWorld * cameraToWorld);
+      gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "decalFromCamera"), 1, GL_FALSE, glm::value_ptr(decalFromCamera));
+      gl_.Uniform2i(gl_.GetUniformLocation(p, "res"), d.res.x, d.res.y);
+      const glm::vec3 normal(d.planeNormal);
+      gl_.Uniform3f(gl_.GetUniformLocation(p, "planeNormal"), normal.x, normal.y, normal.z);
+      gl_.Uniform1f(gl_.GetUniformLocation(p, "below"), static_cast<float>(kDecalBelow));
+      gl_.Uniform1i(gl_.GetUniformLocation(p, "onSelf"), settings_.decalOnSelf ? 1 : 0);
+      gl_.CullFace(glm::determinant(glm::dmat3(d.worldFromDecal)) < 0 ? GL_BACK : GL_FRONT);
+      gl_.DrawArrays(GL_TRIANGLES, static_cast<GLint>(36 * (fields_->fields.size() + k)), 36);
+    }
     gl_.Disable(GL_BLEND);
     gl_.Disable(GL_CULL_FACE);
     std::vector<float> rgba(static_cast<size_t>(w) * h * 4);
@@ -187,15 +229,25 @@ class GlEngine final : public Engine {
     gl_.Uniform1i(gl_.GetUniformLocation(program, name), unit);
   }
 
+  void uploadMask(const gl::Texture& texture, const std::vector<uint8_t>& isSelf) {
+    const int maskH = std::max(static_cast<int>((isSelf.size() + kMaskWidth - 1) / kMaskWidth), 1);
+    std::vector<uint8_t> mask(static_cast<size_t>(kMaskWidth) * maskH, 0);
+    std::copy(isSelf.begin(), isSelf.end(), mask.begin());
+    gl_.BindTexture(GL_TEXTURE_2D, texture.id());
+    gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8UI, kMaskWidth, maskH);
+    gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kMaskWidth, maskH, GL_RED_INTEGER, GL_UNSIGNED_BYTE, mask.data());
+  }
+
   // The box's 12 triangles, counter-clockwise seen from outside, in clip space.
-  static void appendBox(const FieldInstance& f, const glm::dvec3& eye, const glm::dmat4& viewProjection,
-                        std::vector<glm::vec4>& out) {
+  static void appendBox(const Box& box, const glm::dmat4& worldFromBox, const glm::dvec3& eye,
+                        const glm::dmat4& viewProjection, std::vector<glm::vec4>& out) {
     static const int kFaces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
     glm::dvec4 corner[8];
     for (int i = 0; i < 8; ++i) {
-      const glm::dvec3 c{(i & 1) ? f.box.max.x : f.box.min.x, (i & 2) ? f.box.max.y : f.box.min.y,
-                         (i & 4) ? f.box.max.z : f.box.min.z};
-      const glm::dvec3 world = glm::dvec3(f.worldFromObject * glm::dvec4(c, 1.0)) - eye;
+      const glm::dvec3 c{(i & 1) ? box.max.x : box.min.x, (i & 2) ? box.max.y : box.min.y,
+                         (i & 4) ? box.max.z : box.min.z};
+      const glm::dvec3 world = glm::dvec3(worldFromBox * glm::dvec4(c, 1.0)) - eye;
       corner[i] = viewProjection * glm::dvec4(world, 1.0);
     }
     for (const auto& q : kFaces)
@@ -204,7 +256,8 @@ class GlEngine final : public Engine {
 
   gl::Context& ctx_;
   const gl::Api& gl_;
-  gl::Program programs_[2];
+  gl::Program programs_[2], decalPrograms_[2];
+  bool dxt5_ = false;
   const GBuffer* gbuffer_ = nullptr;
   const FieldSet* fields_ = nullptr;
   ApplySettings settings_;
@@ -212,7 +265,7 @@ class GlEngine final : public Engine {
   gl::Framebuffer fbo_;
   gl::Buffer boxes_;
   gl::VertexArray vao_;
-  std::vector<FieldResources> resources_;
+  std::vector<FieldResources> resources_, decalResources_;
 };
 
 }  // namespace

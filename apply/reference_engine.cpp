@@ -1,6 +1,7 @@
 #include <cmath>
 
 #include "apply/engine.h"
+#include "apply/decal_eval.h"
 #include "apply/field_eval.h"
 
 namespace aof::apply {
@@ -42,6 +43,10 @@ class ReferenceEngine final : public Engine {
         for (const FieldInstance& f : fields_->fields) {
           const bool self = g.objectId[i] < f.isSelf.size() && f.isSelf[g.objectId[i]];
           ao *= 1.0 - fieldOcclusion(f, p, n, self, settings_);
+        }
+        for (const DecalInstance& d : fields_->decals) {
+          const bool self = g.objectId[i] < d.isSelf.size() && d.isSelf[g.objectId[i]];
+          ao *= 1.0 - decalOcclusion(d, p, n, self, settings_);
         }
         out.ao[i] = static_cast<float>(ao);
         out.valid[i] = 1.0f;

@@ -18,13 +18,6 @@ std::string fileStem(const std::string& name) {
   return s;
 }
 
-std::string hashGeometry(const TriangleMesh& m) {
-  Sha256 h;
-  h.update(std::as_bytes(std::span(m.positions)));
-  h.update(std::as_bytes(std::span(m.indices)));
-  return h.hex();
-}
-
 glm::ivec3 defaultRes(const glm::dvec3& size) {
   const double longest = std::max({size.x, size.y, size.z});
   glm::ivec3 r;
@@ -43,19 +36,32 @@ void checkRes(const glm::ivec3& res, const std::string& where) {
 
 }  // namespace
 
-std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options) {
-  const std::string file = scene.displayName();
+namespace {
+
+// --object's nodes, or every node of the default scene that asks for a field or decal.
+std::vector<int> selectedNodes(const Scene& scene, const BakeOptions& options) {
   std::vector<int> selected;
   if (!options.objects.empty()) {
     for (const std::string& name : options.objects) {
       const int n = scene.findNode(name);
-      if (n < 0) throw Error(file + ": no node named '" + name + "'");
+      if (n < 0) throw Error(scene.displayName() + ": no node named '" + name + "'");
       if (std::find(selected.begin(), selected.end(), n) == selected.end()) selected.push_back(n);
     }
   } else {
     for (size_t i = 0; i < scene.nodes().size(); ++i)
-      if (scene.nodes()[i].field && scene.nodes()[i].inScene) selected.push_back(static_cast<int>(i));
+      if ((scene.nodes()[i].field || scene.nodes()[i].decal) && scene.nodes()[i].inScene)
+        selected.push_back(static_cast<int>(i));
   }
+  return selected;
+}
+
+}  // namespace
+
+std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options) {
+  const std::string file = scene.displayName();
+  std::vector<int> selected;
+  for (int n : selectedNodes(scene, options))
+    if (!scene.nodes()[n].decal) selected.push_back(n);
   if (options.res) checkRes(*options.res, "--res");
   if (options.cube && (*options.cube < kMinCube || *options.cube > kMaxCube))
     throw Error("--cube " + std::to_string(*options.cube) + " is out of range " + std::to_string(kMinCube) + ".." +
@@ -88,10 +94,99 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     p.stem = fileStem(node.name);
     if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
     stems.insert(p.stem);
-    p.geometryHash = hashGeometry(p.geometry);
+    p.geometryHash = geometryHash(p.geometry);
     plans.push_back(std::move(p));
   }
   return plans;
+}
+
+std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options) {
+  if (options.decalRes)
+    for (int c = 0; c < 2; ++c)
+      if ((*options.decalRes)[c] < kMinDecalRes || (*options.decalRes)[c] > kMaxDecalRes)
+        throw Error("--decal-res " + std::to_string((*options.decalRes)[c]) + " is out of range " +
+                    std::to_string(kMinDecalRes) + ".." + std::to_string(kMaxDecalRes));
+  // Stems are unique across fields and decals alike (their files share the directory).
+  std::set<std::string> stems;
+  for (const ObjectPlan& p : planBake(scene, options)) stems.insert(p.stem);
+  std::vector<DecalPlan> plans;
+  for (int n : selectedNodes(scene, options)) {
+    if (!scene.nodes()[n].decal) continue;
+    DecalPlan p = planDecal(scene, n, {.res = options.decalRes, .resScale = options.resScale});
+    p.stem = fileStem(p.name);
+    if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
+    stems.insert(p.stem);
+    plans.push_back(std::move(p));
+  }
+  return plans;
+}
+
+DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& o) {
+  DecalBakeRequest r;
+  r.plan = &plan;
+  r.method = o.decalMethod;
+  r.boundary = o.boundary;
+  r.fillInterior = o.decalFillInterior;
+  r.azimuths = o.decalAzimuths;
+  r.rays = o.decalRays;
+  r.threads = std::max(1, o.threads);
+  return r;
+}
+
+namespace {
+
+nlohmann::json vec3Json(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+nlohmann::json decalSettingsJson(const DecalPlan& p, const DecalBakeRequest& r) {
+  return {{"res", {p.res.x, p.res.y}},
+          {"height", p.height},
+          {"padding", p.margin},
+          {"plane", {p.plane.x, p.plane.y, p.plane.z, p.plane.w}},
+          {"plane_source", p.autoPlane ? "auto" : "explicit"},
+          {"origin", vec3Json(p.objectFrame.origin)},
+          {"u", vec3Json(p.objectFrame.u)},
+          {"v", vec3Json(p.objectFrame.v)},
+          {"n", vec3Json(p.objectFrame.n)},
+          {"method", toString(r.method)},
+          {"boundary", toString(r.boundary)},
+          {"fill_interior", r.fillInterior},
+          {"azimuths", r.method == DecalMethod::HeightField ? r.azimuths : 0},
+          {"rays", r.method == DecalMethod::Raycast ? r.rays : 0},
+          {"oversample", r.oversample}};
+}
+
+}  // namespace
+
+std::string decalBakeKey(const DecalPlan& p, const BakeOptions& o) {
+  Sha256 h;
+  h.update("aofield-decal-key v" + std::to_string(kDecalFormatVersion) + "\n");
+  h.update(p.geometryHash);
+  h.update(decalSettingsJson(p, decalRequest(p, o)).dump());
+  return h.hex();
+}
+
+ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& p, const DecalBakeResult& b, const BakeOptions& o,
+                              const std::filesystem::path& dir) {
+  ManifestEntry e;
+  e.kind = "decal";
+  e.node = p.name;
+  e.nodeIndex = p.node;
+  e.world = scene.nodes()[p.node].world;
+  const std::string exrName = p.stem + ".aodecal.exr", runtimeName = p.stem + ".aodecal";
+  writeDecalExr(b.image, dir / exrName);
+  writeRuntimeDecal(toRuntime(b.image), dir / runtimeName);
+  e.files = {{"exr", exrName}, {"runtime", runtimeName}};
+  e.sha256 = {{exrName, sha256File(dir / exrName)}, {runtimeName, sha256File(dir / runtimeName)}};
+  e.settings = decalSettingsJson(p, decalRequest(p, o));
+  e.settings["edge_max"] = b.image.edgeMax;
+  e.settings["interior_texels"] = b.interiorTexels;
+  e.settings["heightfield_res"] = {b.heightFieldRes.x, b.heightFieldRes.y};
+  e.settings["runtime_bytes"] = toRuntime(b.image).blocks.size();
+  e.settings["bake_key"] = decalBakeKey(p, o);
+  e.geometryHash = p.geometryHash;
+  e.triangles = p.objectGeometry.triangleCount();
+  e.bakeSeconds = b.seconds;
+  return e;
 }
 
 nlohmann::json bakeSettingsJson(const BakeOptions& o) {
@@ -149,6 +244,7 @@ nlohmann::json BakeSummary::toJson() const {
     objects.push_back({{"node", e.node}, {"files", e.files}, {"triangles", e.triangles}, {"bake_seconds", e.bakeSeconds}});
   return {{"objects", objects},
           {"voxels", voxels},
+          {"decal_texels", decalTexels},
           {"seconds", seconds},
           {"voxels_per_second", seconds > 0 ? voxels / seconds : 0.0},
           {"gl", glDescription}};
@@ -157,8 +253,9 @@ nlohmann::json BakeSummary::toJson() const {
 BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<ObjectPlan> plans = planBake(scene, options);
+  const std::vector<DecalPlan> decals = planDecals(scene, options);
   BakeSummary summary;
-  if (plans.empty()) return summary;
+  if (plans.empty() && decals.empty()) return summary;
   size_t totalVoxels = 0;
   for (const ObjectPlan& p : plans) totalVoxels += static_cast<size_t>(p.res.x) * p.res.y * p.res.z;
 
@@ -180,6 +277,11 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
       baked.push_back({std::move(p), std::move(r)});
     }
   }
+  std::vector<DecalBakeResult> bakedDecals;
+  for (const DecalPlan& d : decals)
+    pool.run([&](gl::Context& ctx, int worker) {
+      if (worker == 0) bakedDecals.push_back(bakeDecal(ctx, decalRequest(d, options)));
+    });
 
   std::error_code ec;
   std::filesystem::create_directories(options.outDir, ec);
@@ -193,6 +295,10 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
   for (const BakedObject& b : baked) {
     manifest.entries.push_back(writeBakedObject(scene, b, options, options.outDir));
     summary.voxels += b.result.field.voxelCount();
+  }
+  for (size_t i = 0; i < decals.size(); ++i) {
+    manifest.entries.push_back(writeBakedDecal(scene, decals[i], bakedDecals[i], options, options.outDir));
+    summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
   }
   manifest.write(options.outDir / "manifest.json");
   summary.entries = manifest.entries;

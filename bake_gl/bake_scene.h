@@ -12,6 +12,8 @@
 #include "base/field.h"
 #include "base/manifest.h"
 #include "base/scene.h"
+#include "bake_gl/decal_baker.h"
+#include "bake_gl/decal_plan.h"
 #include "bake_gl/field_baker.h"
 #include "gl/context.h"
 
@@ -24,7 +26,7 @@ inline constexpr int kDefaultLongestRes = 16;
 
 struct BakeOptions {
   std::filesystem::path outDir = "out";
-  std::vector<std::string> objects;  // --object; empty = the nodes with extras.aofield
+  std::vector<std::string> objects;  // --object; empty = the nodes with extras.aofield or extras.aodecal
   std::optional<glm::ivec3> res;     // overrides extras
   std::optional<int> cube;
   std::optional<double> padding;
@@ -35,6 +37,12 @@ struct BakeOptions {
   double lodErrorTexels = 0.5;  // raster: simplified meshes where their error stays under this
   Boundary boundary = Boundary::Fade;
   bool progressBar = false;
+  // Decals (nodes with extras.aodecal).
+  std::optional<glm::ivec2> decalRes;  // overrides extras
+  DecalMethod decalMethod = DecalMethod::HeightField;
+  bool decalFillInterior = true;
+  int decalAzimuths = 64;
+  int decalRays = 256;
 };
 
 struct ObjectPlan {
@@ -49,8 +57,11 @@ struct ObjectPlan {
   std::string geometryHash;  // object-space geometry
 };
 
-// Throws aof::Error (naming the scene file and node) for anything that cannot be baked.
+// The fields to bake: the selected nodes that are not decals.  Throws aof::Error (naming
+// the scene file and node) for anything that cannot be baked.
 std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options);
+// The decals to bake: the selected nodes with extras.aodecal.
+std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options);
 
 // The key that determines a bake's output: geometry, settings and format version.
 std::string bakeKey(const ObjectPlan& plan, const BakeOptions& options);
@@ -64,9 +75,16 @@ struct BakedObject {
 ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& baked, const BakeOptions& options,
                                const std::filesystem::path& dir);
 
+std::string decalBakeKey(const DecalPlan& plan, const BakeOptions& options);
+// Writes NAME.aodecal.exr and NAME.aodecal into `dir`; returns the manifest entry.
+ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& plan, const DecalBakeResult& baked,
+                              const BakeOptions& options, const std::filesystem::path& dir);
+DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& options);
+
 struct BakeSummary {
   std::vector<ManifestEntry> entries;
   size_t voxels = 0;
+  size_t decalTexels = 0;
   double seconds = 0.0;
   std::string glDescription;
   nlohmann::json toJson() const;

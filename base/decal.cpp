@@ -34,7 +34,8 @@ constexpr int kSquishFlags = squish::kDxt5 | squish::kColourIterativeClusterFit;
 }  // namespace
 
 glm::dmat4 DecalFrame::objectFromDecal() const {
-  return glm::dmat4(glm::dvec4(u, 0.0), glm::dvec4(v, 0.0), glm::dvec4(n, 0.0), glm::dvec4(origin, 1.0));
+  return glm::dmat4(glm::dvec4(u, 0.0), glm::dvec4(v, 0.0), glm::dvec4(n, 0.0),
+                    glm::dvec4(origin, 1.0));
 }
 
 DecalFrame RuntimeDecalHeader::frame() const {
@@ -102,12 +103,15 @@ std::vector<std::byte> encodeRuntimeDecal(const RuntimeDecal& d) {
 }
 
 RuntimeDecal decodeRuntimeDecal(std::span<const std::byte> in, const std::string& name) {
-  auto bad = [&](const std::string& what) { return Error(name + ": not a valid .aodecal file: " + what); };
+  auto bad = [&](const std::string& what) {
+    return Error(name + ": not a valid .aodecal file: " + what);
+  };
   if (in.size() < RuntimeDecalHeader::kHeaderBytes) throw bad("shorter than its header");
   if (std::memcmp(in.data(), RuntimeDecalHeader::kMagic, 8) != 0) throw bad("bad magic");
   if (get<uint32_t>(in, 8) != static_cast<uint32_t>(kDecalFormatVersion))
     throw bad("format version " + std::to_string(get<uint32_t>(in, 8)) + " is not supported");
-  if (get<uint32_t>(in, 12) != RuntimeDecalHeader::kHeaderBytes) throw bad("unexpected header size");
+  if (get<uint32_t>(in, 12) != RuntimeDecalHeader::kHeaderBytes)
+    throw bad("unexpected header size");
   RuntimeDecal d;
   RuntimeDecalHeader& h = d.header;
   const uint32_t rx = get<uint32_t>(in, 16), ry = get<uint32_t>(in, 20);
@@ -119,7 +123,8 @@ RuntimeDecal decodeRuntimeDecal(std::span<const std::byte> in, const std::string
   const uint32_t b = get<uint32_t>(in, 32);
   if (b > 2) throw bad("unknown boundary mode");
   h.boundary = static_cast<Boundary>(b);
-  if (get<uint32_t>(in, 36) != static_cast<uint32_t>(kDecalLayers)) throw bad("unexpected layer count");
+  if (get<uint32_t>(in, 36) != static_cast<uint32_t>(kDecalLayers))
+    throw bad("unexpected layer count");
   glm::vec3* vectors[4] = {&h.origin, &h.u, &h.v, &h.n};
   for (int k = 0; k < 4; ++k)
     for (int c = 0; c < 3; ++c) {
@@ -131,7 +136,8 @@ RuntimeDecal decodeRuntimeDecal(std::span<const std::byte> in, const std::string
   const uint64_t bytes = get<uint64_t>(in, 88);
   if (bytes != static_cast<uint64_t>(h.blocks.x) * h.blocks.y * RuntimeDecalHeader::kBlockBytes)
     throw bad("payload size does not match the resolution");
-  if (in.size() != RuntimeDecalHeader::kHeaderBytes + bytes) throw bad("file size does not match its header");
+  if (in.size() != RuntimeDecalHeader::kHeaderBytes + bytes)
+    throw bad("file size does not match its header");
   d.blocks.resize(bytes);
   std::memcpy(d.blocks.data(), in.data() + RuntimeDecalHeader::kHeaderBytes, bytes);
   return d;

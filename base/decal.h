@@ -32,11 +32,11 @@ inline constexpr double kDecalBelow = 0.25;
 // goes to alpha, which DXT5 stores with 8-bit endpoints and 8 levels.
 inline constexpr int kDecalLayerChannel[kDecalLayers] = {3, 0, 1, 2};
 
-struct DecalFrame {  // in the object's space
-  glm::dvec3 origin{0.0};    // (s, t, w) = (0, 0, 0)
-  glm::dvec3 u{1, 0, 0};     // s from 0 to 1
-  glm::dvec3 v{0, 0, 1};     // t from 0 to 1
-  glm::dvec3 n{0, 1, 0};     // w from 0 to 1: the plane's normal times the decal's height
+struct DecalFrame {        // in the object's space
+  glm::dvec3 origin{0.0};  // (s, t, w) = (0, 0, 0)
+  glm::dvec3 u{1, 0, 0};   // s from 0 to 1
+  glm::dvec3 v{0, 0, 1};   // t from 0 to 1
+  glm::dvec3 n{0, 1, 0};   // w from 0 to 1: the plane's normal times the decal's height
   glm::dmat4 objectFromDecal() const;
 };
 
@@ -44,8 +44,9 @@ struct DecalImage {
   glm::ivec2 res{0};
   DecalFrame frame;
   Boundary boundary = Boundary::Fade;
-  float edgeMax = 0.0f;  // largest occlusion on the outer ring of texels before the boundary treatment
-  std::string method;    // how it was baked
+  float edgeMax =
+      0.0f;  // largest occlusion on the outer ring of texels before the boundary treatment
+  std::string method;  // how it was baked
   // Per texel, x (s) fastest, then y (t); component k = the occlusion of layer k.
   std::vector<glm::vec4> layers;
 
@@ -76,7 +77,8 @@ struct RuntimeDecal {
   RuntimeDecalHeader header;
   std::vector<uint8_t> blocks;  // blocks.x * blocks.y * 16 bytes, the file's payload
   const uint8_t* block(int bx, int by) const {
-    return blocks.data() + (static_cast<size_t>(by) * header.blocks.x + bx) * RuntimeDecalHeader::kBlockBytes;
+    return blocks.data() +
+           (static_cast<size_t>(by) * header.blocks.x + bx) * RuntimeDecalHeader::kBlockBytes;
   }
 };
 

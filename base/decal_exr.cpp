@@ -21,8 +21,12 @@ namespace {
 
 const char* const kChannels[4] = {"R", "G", "B", "A"};
 
-Imath::V3d toImath(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
-glm::dvec3 toGlm(const Imath::V3d& v) { return {v.x, v.y, v.z}; }
+Imath::V3d toImath(const glm::dvec3& v) {
+  return {v.x, v.y, v.z};
+}
+glm::dvec3 toGlm(const Imath::V3d& v) {
+  return {v.x, v.y, v.z};
+}
 
 }  // namespace
 
@@ -39,7 +43,8 @@ void writeDecalExr(const DecalImage& d, const std::filesystem::path& path) {
   header.insert("aodecal.boundary", Imf::StringAttribute(std::string(toString(d.boundary))));
   header.insert("aodecal.edgeMax", Imf::FloatAttribute(d.edgeMax));
   header.insert("aodecal.method", Imf::StringAttribute(d.method));
-  header.insert("aodecal.layers", Imf::StringAttribute("A: w = 0 (the plane), R: w = 0.25, G: w = 0.5, B: w = 0.75"));
+  header.insert("aodecal.layers",
+                Imf::StringAttribute("A: w = 0 (the plane), R: w = 0.25, G: w = 0.5, B: w = 0.75"));
 
   std::vector<float> planes[4];
   for (auto& p : planes) p.resize(d.texelCount());
@@ -47,8 +52,8 @@ void writeDecalExr(const DecalImage& d, const std::filesystem::path& path) {
     for (int k = 0; k < kDecalLayers; ++k) planes[kDecalLayerChannel[k]][i] = d.layers[i][k];
   Imf::FrameBuffer fb;
   for (int c = 0; c < 4; ++c)
-    fb.insert(kChannels[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[c].data()), sizeof(float),
-                                       sizeof(float) * d.res.x));
+    fb.insert(kChannels[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[c].data()),
+                                       sizeof(float), sizeof(float) * d.res.x));
   AtomicFile out(path);
   try {
     Imf::OutputFile file(out.temporaryPath().c_str(), header, 1);
@@ -65,38 +70,47 @@ DecalImage readDecalExr(const std::filesystem::path& path) {
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();
-    for (const char* a : {"aodecal.version", "aodecal.res", "aodecal.origin", "aodecal.u", "aodecal.v", "aodecal.n",
-                          "aodecal.boundary"})
-      if (h.find(a) == h.end()) throw Error(path.string() + ": not an aodecal EXR (no " + std::string(a) + ")");
+    for (const char* a : {"aodecal.version", "aodecal.res", "aodecal.origin", "aodecal.u",
+                          "aodecal.v", "aodecal.n", "aodecal.boundary"})
+      if (h.find(a) == h.end())
+        throw Error(path.string() + ": not an aodecal EXR (no " + std::string(a) + ")");
     const int version = h.typedAttribute<Imf::IntAttribute>("aodecal.version").value();
     if (version != kDecalFormatVersion)
-      throw Error(path.string() + ": aodecal EXR version " + std::to_string(version) + " is not supported");
+      throw Error(path.string() + ": aodecal EXR version " + std::to_string(version) +
+                  " is not supported");
     DecalImage d;
     const Imath::V2i r = h.typedAttribute<Imf::V2iAttribute>("aodecal.res").value();
     d.res = {r.x, r.y};
     for (int c = 0; c < 2; ++c)
-      if (d.res[c] < kMinDecalRes || d.res[c] > kMaxDecalRes) throw Error(path.string() + ": decal resolution out of range");
+      if (d.res[c] < kMinDecalRes || d.res[c] > kMaxDecalRes)
+        throw Error(path.string() + ": decal resolution out of range");
     d.frame.origin = toGlm(h.typedAttribute<Imf::V3dAttribute>("aodecal.origin").value());
     d.frame.u = toGlm(h.typedAttribute<Imf::V3dAttribute>("aodecal.u").value());
     d.frame.v = toGlm(h.typedAttribute<Imf::V3dAttribute>("aodecal.v").value());
     d.frame.n = toGlm(h.typedAttribute<Imf::V3dAttribute>("aodecal.n").value());
     const double volume = glm::dot(glm::cross(d.frame.u, d.frame.v), d.frame.n);
-    if (!std::isfinite(volume) || volume == 0.0) throw Error(path.string() + ": the decal frame is degenerate");
+    if (!std::isfinite(volume) || volume == 0.0)
+      throw Error(path.string() + ": the decal frame is degenerate");
     auto b = parseBoundary(h.typedAttribute<Imf::StringAttribute>("aodecal.boundary").value());
     if (!b) throw Error(path.string() + ": unknown boundary mode");
     d.boundary = *b;
-    if (const auto* e = h.findTypedAttribute<Imf::FloatAttribute>("aodecal.edgeMax")) d.edgeMax = e->value();
-    if (const auto* m = h.findTypedAttribute<Imf::StringAttribute>("aodecal.method")) d.method = m->value();
+    if (const auto* e = h.findTypedAttribute<Imf::FloatAttribute>("aodecal.edgeMax"))
+      d.edgeMax = e->value();
+    if (const auto* m = h.findTypedAttribute<Imf::StringAttribute>("aodecal.method"))
+      d.method = m->value();
     const Imath::Box2i dw = h.dataWindow();
     const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
-    if (width != d.res.x || height != d.res.y) throw Error(path.string() + ": image size does not match the decal resolution");
+    if (width != d.res.x || height != d.res.y)
+      throw Error(path.string() + ": image size does not match the decal resolution");
     std::vector<float> planes[4];
     Imf::FrameBuffer fb;
     for (int c = 0; c < 4; ++c) {
-      if (!h.channels().findChannel(kChannels[c])) throw Error(path.string() + ": missing channel " + kChannels[c]);
+      if (!h.channels().findChannel(kChannels[c]))
+        throw Error(path.string() + ": missing channel " + kChannels[c]);
       planes[c].assign(d.texelCount(), 0.0f);
-      char* base = reinterpret_cast<char*>(planes[c].data()) -
-                   (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
+      char* base =
+          reinterpret_cast<char*>(planes[c].data()) -
+          (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
       fb.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
     }
     file.setFrameBuffer(fb);

@@ -23,7 +23,8 @@ DecalImage sampleDecal(glm::ivec2 res) {
     for (int x = 0; x < res.x; ++x) {
       const double r = std::hypot((x + 0.5) / res.x - 0.5, (y + 0.5) / res.y - 0.5);
       for (int k = 0; k < kDecalLayers; ++k)
-        d.layers[d.index(x, y)][k] = static_cast<float>(std::exp(-6 * r) * (1.0 - kDecalLayerHeight[k]) * 0.8);
+        d.layers[d.index(x, y)][k] =
+            static_cast<float>(std::exp(-6 * r) * (1.0 - kDecalLayerHeight[k]) * 0.8);
     }
   return d;
 }
@@ -61,10 +62,12 @@ void expectBlockwiseBounds(const DecalImage& d) {
       for (int y = by * 4; y < std::min(by * 4 + 4, d.res.y); ++y)
         for (int x = bx * 4; x < std::min(bx * 4 + 4, d.res.x); ++x) {
           const size_t i = d.index(x, y);
-          EXPECT_LE(std::abs(t[i][kDecalLayerChannel[0]] / 255.0 - d.layers[i][0]), (hi[0] - lo[0]) / 14.0 + 1.5 / 255)
+          EXPECT_LE(std::abs(t[i][kDecalLayerChannel[0]] / 255.0 - d.layers[i][0]),
+                    (hi[0] - lo[0]) / 14.0 + 1.5 / 255)
               << x << "," << y;
           for (int k = 1; k < kDecalLayers; ++k)
-            EXPECT_LE(std::abs(t[i][kDecalLayerChannel[k]] / 255.0 - d.layers[i][k]), (hi[k] - lo[k]) / 4.0 + 6.0 / 255)
+            EXPECT_LE(std::abs(t[i][kDecalLayerChannel[k]] / 255.0 - d.layers[i][k]),
+                      (hi[k] - lo[k]) / 4.0 + 6.0 / 255)
                 << x << "," << y << " layer " << k;
         }
     }

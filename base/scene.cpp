@@ -411,6 +411,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
         DecalSpec spec;
         spec.res = intVector<2>(*d, "res", where + ".aodecal", L);
         spec.height = number(*d, "height", where + ".aodecal", L);
+        spec.padding = number(*d, "padding", where + ".aodecal", L);
         if (d->contains("plane")) {
           const json& pl = (*d)["plane"];
           if (pl.is_string()) {

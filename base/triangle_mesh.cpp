@@ -1,5 +1,9 @@
 #include "base/triangle_mesh.h"
 
+#include <span>
+
+#include "base/hash.h"
+
 namespace aof {
 
 Box TriangleMesh::bounds() const {
@@ -28,6 +32,13 @@ void TriangleMesh::append(const TriangleMesh& other, const glm::dmat4& m) {
     if (mirror) std::swap(b, c);
     indices.insert(indices.end(), {base + a, base + b, base + c});
   }
+}
+
+std::string geometryHash(const TriangleMesh& m) {
+  Sha256 h;
+  h.update(std::as_bytes(std::span(m.positions)));
+  h.update(std::as_bytes(std::span(m.indices)));
+  return h.hex();
 }
 
 }  // namespace aof

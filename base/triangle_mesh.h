@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -22,5 +23,9 @@ struct TriangleMesh {
   // negative determinant (a mirror) reverses the winding so that front faces stay front.
   void append(const TriangleMesh& other, const glm::dmat4& m);
 };
+
+// SHA-256 of the positions and indices: what a baked field or decal records, and what the
+// apply checks, so a directory baked from other geometry is refused.
+std::string geometryHash(const TriangleMesh& m);
 
 }  // namespace aof

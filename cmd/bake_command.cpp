@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -35,6 +36,11 @@ struct BakeArgs {
   std::string tokenFile;
   std::string shard;
   std::vector<std::string> merge;
+  std::string decalRes;
+  std::string decalMethod{bake::toString(bake::BakeOptions{}.decalMethod)};
+  std::string decalInterior = "fill";
+  int decalAzimuths = bake::BakeOptions{}.decalAzimuths;
+  int decalRays = bake::BakeOptions{}.decalRays;
 };
 
 // The same files a local bake writes, from the server's verified bytes; the manifest last.
@@ -66,11 +72,11 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
 
 Action addBakeCommand(CLI::App& app) {
   auto args = std::make_shared<BakeArgs>();
-  CLI::App* c = app.add_subcommand("bake", "Bake the AO fields of a glTF scene's objects");
+  CLI::App* c = app.add_subcommand("bake", "Bake the AO fields and decals of a glTF scene's objects");
   c->add_option("scene", args->scene, "glTF 2.0 scene (.gltf or .glb); not with --merge");
   c->add_option("-o,--output", args->out, "Output directory")->capture_default_str();
   c->add_option("--object", args->objects,
-                "Bake this node (by name) instead of the extras.aofield nodes; repeatable");
+                "Bake this node (by name) instead of the extras.aofield / extras.aodecal nodes; repeatable");
   c->add_option("--res", args->res, "Voxel resolution X,Y,Z (overrides extras.aofield.res)");
   c->add_option("--cube", args->cube, "Cubemap face size in texels (default 32)");
   c->add_option("--padding", args->padding,
@@ -85,6 +91,16 @@ Action addBakeCommand(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")
       ->capture_default_str();
+  c->add_option("--decal-res", args->decalRes, "Decal texture size U,V (overrides extras.aodecal.res)");
+  c->add_option("--decal-method", args->decalMethod,
+                "Decal layers from: heightfield (integration over the rendered height field) or raycast (Embree)")
+      ->capture_default_str();
+  c->add_option("--decal-interior", args->decalInterior,
+                "Decal texels inside the object: fill (from outside neighbours) or keep (raw, shows halos)")
+      ->capture_default_str();
+  c->add_option("--decal-azimuths", args->decalAzimuths, "heightfield: azimuth directions per texel")
+      ->capture_default_str();
+  c->add_option("--decal-rays", args->decalRays, "raycast: rays per texel and layer")->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress bar or messages");
   c->add_flag("--json", args->json, "Print a JSON summary on stdout");
   c->add_option("--server", args->server,
@@ -148,6 +164,17 @@ Action addBakeCommand(CLI::App& app) {
     auto boundary = parseBoundary(args->boundary);
     if (!boundary) throw Error("--boundary '" + args->boundary + "': expected fade, max or none");
     o.boundary = *boundary;
+    if (!args->decalRes.empty()) o.decalRes = parseIntPair(args->decalRes, "--decal-res");
+    auto decalMethod = bake::parseDecalMethod(args->decalMethod);
+    if (!decalMethod) throw Error("--decal-method '" + args->decalMethod + "': expected heightfield or raycast");
+    o.decalMethod = *decalMethod;
+    if (args->decalInterior != "fill" && args->decalInterior != "keep")
+      throw Error("--decal-interior '" + args->decalInterior + "': expected fill or keep");
+    o.decalFillInterior = args->decalInterior == "fill";
+    if (args->decalAzimuths < 4 || args->decalAzimuths > 1024) throw Error("--decal-azimuths must be between 4 and 1024");
+    o.decalAzimuths = args->decalAzimuths;
+    if (args->decalRays < 1 || args->decalRays > 65536) throw Error("--decal-rays must be between 1 and 65536");
+    o.decalRays = args->decalRays;
     o.progressBar = !args->quiet && bake::stderrIsTerminal();
     std::optional<server::Shard> shard;
     if (!args->shard.empty()) shard = server::parseShard(args->shard);
@@ -190,8 +217,8 @@ Action addBakeCommand(CLI::App& app) {
     if (summary.entries.empty() && !shard) {
       if (!args->quiet)
         std::fprintf(stderr,
-                     "aofield bake: %s: no node carries extras.aofield and no --object was given; "
-                     "nothing baked\n",
+                     "aofield bake: %s: no node carries extras.aofield or extras.aodecal and no "
+                     "--object was given; nothing baked\n",
                      args->scene.c_str());
       if (args->json) std::cout << report.dump(2) << "\n";
       return 0;
@@ -199,9 +226,11 @@ Action addBakeCommand(CLI::App& app) {
     if (args->json) {
       std::cout << report.dump(2) << "\n";
     } else if (!args->quiet) {
+      const size_t decals = static_cast<size_t>(std::count_if(
+          summary.entries.begin(), summary.entries.end(), [](const ManifestEntry& e) { return e.kind == "decal"; }));
       std::printf(
-          "baked %zu field(s), %zu voxels in %.2f s (%.0f voxels/s) with %s",
-          summary.entries.size(), summary.voxels, summary.seconds,
+          "baked %zu field(s), %zu voxels, %zu decal(s) in %.2f s (%.0f voxels/s) with %s",
+          summary.entries.size() - decals, summary.voxels, decals, summary.seconds,
           summary.seconds > 0 ? summary.voxels / summary.seconds : 0.0,
           summary.glDescription.empty() ? "no GL (empty share)" : summary.glDescription.c_str());
       if (!args->server.empty())

@@ -825,6 +825,24 @@ def build_box_plane():
     return doc
 
 
+def build_disc_plane():
+    # Decal check: a thin disc lying on the ground (radius 1, thickness 0.05).
+    doc = Document()
+    doc.node("Disc", cylinder(1.0, 0.05, 96), extras=aodecal((128, 128), 0.5))
+    doc.node("Ground", quad_ground(20.0))
+    doc.camera("Camera", (0.0, 3.5, 2.5), (0.0, 0.0, 0.0), **LENS)
+    return doc
+
+
+def build_slab_plane():
+    # Decal check with sharp height changes: a 1.6 x 0.12 x 0.8 slab on the ground.
+    doc = Document()
+    doc.node("Slab", box(1.6, 0.12, 0.8, (0.0, 0.06, 0.0)), extras=aodecal((128, 64), 0.4))
+    doc.node("Ground", quad_ground(20.0))
+    doc.camera("Camera", (0.8, 2.2, 1.9), (0.0, 0.0, 0.0), **LENS)
+    return doc
+
+
 # --------------------------------------------------------------------------------------------
 # Scene 3: the street. Street runs along X; road at y = 0 for z > 0; curb z in [-0.15, 0];
 # sidewalk z in [-3, -0.15], top at y = 0.15; facade front face at z = -3 (recesses to -3.2).
@@ -1146,6 +1164,8 @@ def build_street():
 SCENES = {
     "sphere_plane": (build_sphere_plane, False),
     "box_plane": (build_box_plane, False),
+    "disc_plane": (build_disc_plane, False),
+    "slab_plane": (build_slab_plane, False),
     "street": (build_street, True),
 }
 
@@ -1208,7 +1228,7 @@ FIELDED = {"Car": 0.0, "Mailbox": SIDEWALK_Y, "Bench": SIDEWALK_Y, "PottedPlant1
            "PottedPlant2": SIDEWALK_Y, "TrashCan": SIDEWALK_Y, "LampPost": SIDEWALK_Y, "FireHydrant": SIDEWALK_Y}
 DECALS = {"ManholeCover": 0.0, "DoorMat": SIDEWALK_Y, "DrainGrate": 0.0}
 STATIC = ("Road", "Sidewalk", "Curb", "Facade")
-CAMERAS = {"sphere_plane": ["Camera"], "box_plane": ["Camera"],
+CAMERAS = {"sphere_plane": ["Camera"], "box_plane": ["Camera"], "disc_plane": ["Camera"], "slab_plane": ["Camera"],
            "street": ["StreetView", "Overview", "BenchCloseup"]}
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
 CTYPES = {5126: ("f", 4), 5125: ("I", 4), 5123: ("H", 2), 5121: ("B", 1)}
