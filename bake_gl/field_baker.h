@@ -7,9 +7,10 @@
 #include <optional>
 #include <string_view>
 
+#include "bake_gl/raster_renderer.h"
+#include "bake_gl/worker_pool.h"
 #include "base/field.h"
 #include "base/triangle_mesh.h"
-#include "bake_gl/worker_pool.h"
 
 namespace aof::bake {
 
@@ -26,11 +27,18 @@ struct FieldBakeRequest {
   Boundary boundary = Boundary::Fade;
   Method method = Method::Naive;
   double lodErrorTexels = 0.5;  // raster: coarser meshes where their error stays under this
+  // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
+  // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and
+  // weighted direction, over 2 pi) all lie within this of each other is interpolated from
+  // them instead of rendered.  0 renders every voxel.
+  double refineTolerance = 0.0;
 };
 
 struct FieldBakeResult {
   FieldVolume field;
   size_t interiorVoxels = 0;
+  size_t renderedVoxels = 0;  // the rest were interpolated (refineTolerance)
+  RasterStats raster;         // the raster method's triangle counts
   double seconds = 0.0;
 };
 

@@ -1,5 +1,6 @@
 // The raster path against the naive path (the first baker) and the closed form.
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -19,7 +20,8 @@ std::vector<glm::dvec3> eyesAround(double rmin, double rmax, int count) {
     const double t = (i + 0.5) / count;
     const double d = rmin + (rmax - rmin) * t;
     const double phi = i * 2.399963, z = 1 - 2 * t;
-    eyes.push_back(d * glm::dvec3(std::sqrt(1 - z * z) * std::cos(phi), z, std::sqrt(1 - z * z) * std::sin(phi)));
+    eyes.push_back(d * glm::dvec3(std::sqrt(1 - z * z) * std::cos(phi), z,
+                                  std::sqrt(1 - z * z) * std::sin(phi)));
   }
   return eyes;
 }
@@ -36,7 +38,9 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
   for (size_t i = 0; i < eyes.size(); ++i) {
     const Cone a = toCone(naive[i]), b = toCone(raster[i]);
     EXPECT_NEAR(a.A, b.A, 0.004) << i;
-    if (a.A > 0.01 && !isInterior(naive[i])) EXPECT_GT(glm::dot(a.axis, b.axis), std::cos(1.0 * std::numbers::pi / 180)) << i;
+    if (a.A > 0.01 && !isInterior(naive[i])) {
+      EXPECT_GT(glm::dot(a.axis, b.axis), std::cos(1.0 * std::numbers::pi / 180)) << i;
+    }
     EXPECT_EQ(isInterior(naive[i]), isInterior(raster[i])) << i;
   }
 }
@@ -67,7 +71,8 @@ TEST(RasterBake, SphereClosedFormWithLod) {
     const double d = glm::length(eyes[i]);
     const Cone c = toCone(sums[i]);
     EXPECT_NEAR(c.A, 1 - std::sqrt(1 - 1 / (d * d)), 0.01) << d;
-    EXPECT_GT(glm::dot(glm::dvec3(c.axis), -eyes[i] / d), std::cos(2.0 * std::numbers::pi / 180)) << d;
+    EXPECT_GT(glm::dot(glm::dvec3(c.axis), -eyes[i] / d), std::cos(2.0 * std::numbers::pi / 180))
+        << d;
   }
   // Culling and simplification keep most triangles away from the rasteriser.
   EXPECT_LT(stats.trianglesSubmitted * 4, stats.trianglesNaive);
@@ -84,6 +89,48 @@ TEST(RasterBake, SameResultWhateverTheBatch) {
   // Slot 5 of the second batch vs slot 0 of a batch of one: the atlas tile differs.
   const Cone a = toCone(all[37]), b = toCone(one[0]);
   EXPECT_NEAR(a.A, b.A, 1e-3);
+}
+
+}  // namespace
+}  // namespace aof::bake
+
+namespace aof::bake {
+namespace {
+
+FieldBakeRequest sphereRequest(const TriangleMesh& sphere, double refine) {
+  FieldBakeRequest r;
+  r.object = &sphere;
+  r.res = glm::ivec3(12);
+  r.box = Box{glm::dvec3(-3.0), glm::dvec3(3.0)};
+  r.cube = 16;
+  r.method = Method::Raster;
+  r.refineTolerance = refine;
+  return r;
+}
+
+TEST(RefineBake, InterpolatesWhereNeighboursAgreeAndStaysClose) {
+  const TriangleMesh sphere = shapes::uvSphere({0, 0, 0}, 1.0, 48, 24);
+  GlWorkerPool pool(gl::Backend::Egl, 1);
+  const FieldBakeResult full = bakeField(pool, sphereRequest(sphere, 0.0));
+  const FieldBakeResult refined = bakeField(pool, sphereRequest(sphere, 0.02));
+  EXPECT_EQ(full.renderedVoxels, full.field.voxelCount());
+  EXPECT_LT(refined.renderedVoxels, full.field.voxelCount() * 3 / 4);
+  double worst = 0.0;
+  for (size_t i = 0; i < full.field.voxelCount(); ++i)
+    worst = std::max(
+        worst, static_cast<double>(std::abs(full.field.voxels[i].w - refined.field.voxels[i].w)));
+  EXPECT_LT(worst, 0.03);
+}
+
+TEST(RefineBake, SameFieldAtAnyThreadCount) {
+  const TriangleMesh sphere = shapes::uvSphere({0, 0, 0}, 1.0, 48, 24);
+  GlWorkerPool one(gl::Backend::Egl, 1), two(gl::Backend::Egl, 2);
+  const FieldBakeResult a = bakeField(one, sphereRequest(sphere, 0.02));
+  const FieldBakeResult b = bakeField(two, sphereRequest(sphere, 0.02));
+  ASSERT_EQ(a.field.voxels.size(), b.field.voxels.size());
+  EXPECT_EQ(0, std::memcmp(a.field.voxels.data(), b.field.voxels.data(),
+                           a.field.voxels.size() * sizeof(glm::vec4)));
+  EXPECT_EQ(a.renderedVoxels, b.renderedVoxels);
 }
 
 }  // namespace

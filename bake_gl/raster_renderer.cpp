@@ -1,6 +1,7 @@
 #include "bake_gl/raster_renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -18,7 +19,7 @@
 namespace aof::bake {
 namespace {
 
-constexpr int kSlots = 32;               // voxels per draw (the shader holds 64 eyes)
+constexpr int kSlots = 32;  // voxels per draw (the shader holds 64 eyes)
 constexpr size_t kClusterTriangles = 64;
 
 struct AtlasVertex {
@@ -32,11 +33,17 @@ struct Cluster {
   double radius;
 };
 
+// One simplification level of the whole mesh, its triangles split by the grid cell that holds
+// their centroid; within a cell, clusters for per-face culling.
 struct Level {
-  std::vector<uint32_t> indices;  // cluster-ordered
+  std::vector<uint32_t> indices;  // cell-major, cluster-ordered within a cell
   std::vector<Cluster> clusters;
-  double absoluteError = 0.0;     // object units
+  std::vector<uint32_t> cellFirstCluster;  // kCells + 1 offsets into `clusters`
+  double absoluteError = 0.0;              // object units
 };
+
+constexpr int kGrid = 4;  // cells per axis for the choice of level
+constexpr int kCells = kGrid * kGrid * kGrid;
 
 uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
   v &= 1023u;
@@ -49,51 +56,86 @@ uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
 
 // Triangles sorted along a Morton curve and cut into runs of 64: compact clusters whose
 // bounding spheres make per-face culling cheap.
-Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint32_t>& indices, double error) {
+Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint32_t>& indices,
+                 double error, const Box& b) {
   Level level;
   level.absoluteError = error;
   const size_t triangles = indices.size() / 3;
-  Box b;
-  for (uint32_t i : indices) b.extend(glm::dvec3(positions[i]));
   const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
-  std::vector<std::pair<uint32_t, uint32_t>> keyed(triangles);
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(triangles);
   for (size_t t = 0; t < triangles; ++t) {
-    const glm::dvec3 c = (glm::dvec3(positions[indices[3 * t]]) + glm::dvec3(positions[indices[3 * t + 1]]) +
-                          glm::dvec3(positions[indices[3 * t + 2]])) / 3.0;
+    const glm::dvec3 c =
+        (glm::dvec3(positions[indices[3 * t]]) + glm::dvec3(positions[indices[3 * t + 1]]) +
+         glm::dvec3(positions[indices[3 * t + 2]])) /
+        3.0;
     const glm::dvec3 u = glm::clamp((c - b.min) / extent, 0.0, 1.0) * 1023.0;
-    keyed[t] = {spreadBits(static_cast<uint32_t>(u.x)) | (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
+    const glm::ivec3 cell = glm::min(glm::ivec3(u * (kGrid / 1024.0)), glm::ivec3(kGrid - 1));
+    const uint64_t cellIndex = static_cast<uint64_t>((cell.z * kGrid + cell.y) * kGrid + cell.x);
+    keyed[t] = {(cellIndex << 32) | spreadBits(static_cast<uint32_t>(u.x)) |
+                    (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
                     (spreadBits(static_cast<uint32_t>(u.z)) << 2),
                 static_cast<uint32_t>(t)};
   }
   std::stable_sort(keyed.begin(), keyed.end());
   for (const auto& [key, t] : keyed)
     for (int k = 0; k < 3; ++k) level.indices.push_back(indices[3 * t + k]);
-  for (size_t first = 0; first < triangles; first += kClusterTriangles) {
-    const size_t count = std::min(kClusterTriangles, triangles - first);
+  level.cellFirstCluster.assign(kCells + 1, 0);
+  for (size_t first = 0; first < triangles;) {
+    const uint64_t cell = keyed[first].first >> 32;
+    size_t count = 1;
+    while (count < kClusterTriangles && first + count < triangles &&
+           (keyed[first + count].first >> 32) == cell)
+      ++count;
+    ++level.cellFirstCluster[cell + 1];
     Box cb;
-    for (size_t k = first * 3; k < (first + count) * 3; ++k) cb.extend(glm::dvec3(positions[level.indices[k]]));
+    for (size_t k = first * 3; k < (first + count) * 3; ++k)
+      cb.extend(glm::dvec3(positions[level.indices[k]]));
     Cluster c{static_cast<uint32_t>(first * 3), static_cast<uint32_t>(count * 3), cb.center(), 0.0};
     for (size_t k = first * 3; k < (first + count) * 3; ++k)
-      c.radius = std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
+      c.radius =
+          std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
     level.clusters.push_back(c);
+    first += count;
   }
+  for (int c = 1; c <= kCells; ++c) level.cellFirstCluster[c] += level.cellFirstCluster[c - 1];
   return level;
 }
 
 class RasterRenderer final : public ConeRenderer {
  public:
-  RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels, RasterStats* stats)
-      : gl_(ctx.api()), n_(cube), lodErrorTexels_(lodErrorTexels), stats_(stats), bounds_(object.bounds()) {
+  RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels,
+                 RasterStats* stats)
+      : gl_(ctx.api()),
+        n_(cube),
+        lodErrorTexels_(lodErrorTexels),
+        stats_(stats),
+        bounds_(object.bounds()) {
     origin_ = bounds_.center();
     localBounds_ = {bounds_.min - origin_, bounds_.max - origin_};
-    positions_.resize(object.positions.size());
-    for (size_t i = 0; i < positions_.size(); ++i) positions_[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
+    // Welded on position alone: glTF splits vertices at normal and UV seams, which the
+    // simplifier would otherwise treat as borders it may not move.
+    std::vector<glm::vec3> local(object.positions.size());
+    for (size_t i = 0; i < local.size(); ++i)
+      local[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
+    std::vector<uint32_t> remap(local.size());
+    const size_t unique = local.empty()
+                              ? 0
+                              : meshopt_generateVertexRemap(remap.data(), object.indices.data(),
+                                                            object.indices.size(), local.data(),
+                                                            local.size(), sizeof(glm::vec3));
+    positions_.resize(unique);
+    if (unique)
+      meshopt_remapVertexBuffer(positions_.data(), local.data(), local.size(), sizeof(glm::vec3),
+                                remap.data());
+    std::vector<uint32_t> welded(object.indices.size());
+    for (size_t k = 0; k < welded.size(); ++k) welded[k] = remap[object.indices[k]];
     vertexCount_ = static_cast<uint32_t>(positions_.size());
     lastGroup_.assign(vertexCount_, ~0u);
     localIndex_.assign(vertexCount_, 0);
-    buildLevels(object.indices);
+    buildLevels(welded);
 
-    program_ = gl::buildProgram(ctx, {.vertex = "cube_atlas.vert", .fragment = "cube_coverage.frag"});
+    program_ =
+        gl::buildProgram(ctx, {.vertex = "cube_atlas.vert", .fragment = "cube_coverage.frag"});
     reduce_ = gl::buildProgram(ctx, {.compute = "cube_reduce.comp"});
     atlasW_ = 6 * n_;
     atlasH_ = kSlots * n_;
@@ -103,10 +145,12 @@ class RasterRenderer final : public ConeRenderer {
     CubemapTable table(n_);
     std::vector<float> weights(static_cast<size_t>(n_) * n_);
     for (int j = 0; j < n_; ++j)
-      for (int i = 0; i < n_; ++i) weights[static_cast<size_t>(j) * n_ + i] = static_cast<float>(table.solidAngle(i, j));
+      for (int i = 0; i < n_; ++i)
+        weights[static_cast<size_t>(j) * n_ + i] = static_cast<float>(table.solidAngle(i, j));
     weightBuffer_ = gl::Buffer(gl_);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, weightBuffer_.id());
-    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(weights.size() * 4), weights.data(), GL_STATIC_DRAW);
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(weights.size() * 4),
+                   weights.data(), GL_STATIC_DRAW);
     sumBuffer_ = gl::Buffer(gl_);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
     gl_.BufferData(GL_SHADER_STORAGE_BUFFER, kSlots * 2 * 16, nullptr, GL_DYNAMIC_READ);
@@ -118,7 +162,8 @@ class RasterRenderer final : public ConeRenderer {
     gl_.EnableVertexAttribArray(0);
     gl_.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(AtlasVertex), nullptr);
     gl_.EnableVertexAttribArray(1);
-    gl_.VertexAttribIPointer(1, 1, GL_INT, sizeof(AtlasVertex), reinterpret_cast<void*>(offsetof(AtlasVertex, code)));
+    gl_.VertexAttribIPointer(1, 1, GL_INT, sizeof(AtlasVertex),
+                             reinterpret_cast<void*>(offsetof(AtlasVertex, code)));
     gl_.BindVertexArray(0);
     atlas_ = gl::Texture(gl_);
     gl_.BindTexture(GL_TEXTURE_2D, atlas_.id());
@@ -146,24 +191,42 @@ class RasterRenderer final : public ConeRenderer {
 
  private:
   void buildLevels(const std::vector<uint32_t>& indices) {
-    levels_.push_back(clusterise(positions_, indices, 0.0));
-    if (lodErrorTexels_ <= 0.0 || indices.size() < 3 * 512) return;
-    const float scale = meshopt_simplifyScale(&positions_[0].x, positions_.size(), sizeof(glm::vec3));
-    for (float relative : {0.002f, 0.005f, 0.01f, 0.02f, 0.04f}) {
+    levels_.push_back(clusterise(positions_, indices, 0.0, localBounds_));
+    if (lodErrorTexels_ > 0.0 && indices.size() >= 3 * 512) addSimplifiedLevels(indices);
+    // Each cell's bounds over every level, for the distance that picks the cell's level.
+    cellBounds_.assign(kCells, Box{});
+    for (const Level& l : levels_)
+      for (int c = 0; c < kCells; ++c)
+        for (uint32_t k = l.cellFirstCluster[c]; k < l.cellFirstCluster[c + 1]; ++k) {
+          const Cluster& cl = l.clusters[k];
+          cellBounds_[c].extend(cl.centre - glm::dvec3(cl.radius));
+          cellBounds_[c].extend(cl.centre + glm::dvec3(cl.radius));
+        }
+  }
+
+  void addSimplifiedLevels(const std::vector<uint32_t>& indices) {
+    const float scale =
+        meshopt_simplifyScale(&positions_[0].x, positions_.size(), sizeof(glm::vec3));
+    for (float relative : {0.002f, 0.005f, 0.01f, 0.02f, 0.04f, 0.08f, 0.16f}) {
       std::vector<uint32_t> simplified(indices.size());
       float achieved = 0.0f;
-      const size_t n = meshopt_simplify(simplified.data(), indices.data(), indices.size(), &positions_[0].x,
-                                        positions_.size(), sizeof(glm::vec3), 0, relative, 0, &achieved);
+      const size_t n =
+          meshopt_simplify(simplified.data(), indices.data(), indices.size(), &positions_[0].x,
+                           positions_.size(), sizeof(glm::vec3), 0, relative, 0, &achieved);
       simplified.resize(n);
-      if (n == 0 || n > levels_.back().indices.size() * 7 / 10) continue;  // keep only real reductions
-      levels_.push_back(clusterise(positions_, simplified, static_cast<double>(achieved) * scale));
+      if (n == 0 || n > levels_.back().indices.size() * 7 / 10)
+        continue;  // keep only real reductions
+      levels_.push_back(
+          clusterise(positions_, simplified, static_cast<double>(achieved) * scale, localBounds_));
     }
   }
 
-  const Level& levelFor(const glm::dvec3& eye) const {
-    const glm::dvec3 nearest = glm::clamp(eye, localBounds_.min, localBounds_.max);
-    const double distance = glm::length(eye - nearest);
-    // The smallest texel of an N x N face (at its corners) subtends about (2 / N) / 3 rad.
+  // The coarsest level whose error, seen from `eye` at the cell's nearest point, stays under
+  // lodErrorTexels of the smallest texel (an N x N face's corner texel subtends about
+  // (2 / N) / 3 rad).  Cells meet with gaps no wider than the coarser level's error.
+  const Level& levelFor(const glm::dvec3& eye, int cell) const {
+    const Box& b = cellBounds_[cell];
+    const double distance = glm::length(eye - glm::clamp(eye, b.min, b.max));
     const double allowed = lodErrorTexels_ * (2.0 / n_) / 3.0 * distance;
     const Level* best = &levels_[0];
     for (const Level& l : levels_)
@@ -178,28 +241,36 @@ class RasterRenderer final : public ConeRenderer {
     std::vector<glm::vec4> eyes(kSlots, glm::vec4(0, 0, 0, 1));
     for (size_t s = 0; s < centres.size(); ++s) {
       const glm::dvec3 eye = centres[s] - origin_;
-      eyes[s] = glm::vec4(glm::vec3(eye), static_cast<float>(depthRangeFor(localBounds_, eye).farPlane));
-      const Level& level = levelFor(eye);
+      eyes[s] =
+          glm::vec4(glm::vec3(eye), static_cast<float>(depthRangeFor(localBounds_, eye).farPlane));
+      for (int cell = 0; cell < kCells; ++cell) chosen_[cell] = &levelFor(eye, cell);
       for (int f = 0; f < 6; ++f) {
         const CubeFace& face = cubeFaces()[f];
         const int32_t code = static_cast<int32_t>(s) * 6 + f;
         const uint32_t group = groupCounter_++;
-        for (const Cluster& c : level.clusters) {
-          const glm::dvec3 d = c.centre - eye;
-          const double r = c.radius * kSqrt2;
-          const double fw = glm::dot(face.forward, d), rw = glm::dot(face.right, d), uw = glm::dot(face.up, d);
-          const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
-          if (!containsEye && (fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r)) continue;
-          // Each (voxel, face) gets its own compact copy of the vertices it uses, so the draw's
-          // index range stays small (llvmpipe shades index ranges, not just used indices).
-          for (uint32_t k = 0; k < c.indexCount; ++k) {
-            const uint32_t v = level.indices[c.firstIndex + k];
-            if (lastGroup_[v] != group) {
-              lastGroup_[v] = group;
-              localIndex_[v] = static_cast<uint32_t>(vertices_.size());
-              vertices_.push_back({positions_[v], code});
+        for (int cell = 0; cell < kCells; ++cell) {
+          const Level& level = *chosen_[cell];
+          for (uint32_t ci = level.cellFirstCluster[cell]; ci < level.cellFirstCluster[cell + 1];
+               ++ci) {
+            const Cluster& c = level.clusters[ci];
+            const glm::dvec3 d = c.centre - eye;
+            const double r = c.radius * kSqrt2;
+            const double fw = glm::dot(face.forward, d), rw = glm::dot(face.right, d),
+                         uw = glm::dot(face.up, d);
+            const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
+            if (!containsEye && (fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r))
+              continue;
+            // Each (voxel, face) gets its own compact copy of the vertices it uses, so the draw's
+            // index range stays small (llvmpipe shades index ranges, not just used indices).
+            for (uint32_t k = 0; k < c.indexCount; ++k) {
+              const uint32_t v = level.indices[c.firstIndex + k];
+              if (lastGroup_[v] != group) {
+                lastGroup_[v] = group;
+                localIndex_[v] = static_cast<uint32_t>(vertices_.size());
+                vertices_.push_back({positions_[v], code});
+              }
+              indices_.push_back(localIndex_[v]);
             }
-            indices_.push_back(localIndex_[v]);
           }
         }
       }
@@ -215,20 +286,24 @@ class RasterRenderer final : public ConeRenderer {
     if (!indices_.empty()) {
       gl_.UseProgram(program_.id());
       gl_.Uniform1i(gl_.GetUniformLocation(program_.id(), "tileSize"), n_);
-      gl_.Uniform2f(gl_.GetUniformLocation(program_.id(), "atlasSize"), static_cast<float>(atlasW_), static_cast<float>(atlasH_));
+      gl_.Uniform2f(gl_.GetUniformLocation(program_.id(), "atlasSize"), static_cast<float>(atlasW_),
+                    static_cast<float>(atlasH_));
       gl_.Uniform4fv(gl_.GetUniformLocation(program_.id(), "eyes"), kSlots, &eyes[0].x);
       gl_.BindVertexArray(vao_.id());
       gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
-      gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices_.size() * sizeof(AtlasVertex)), vertices_.data(),
-                     GL_STREAM_DRAW);
+      gl_.BufferData(GL_ARRAY_BUFFER,
+                     static_cast<GLsizeiptr>(vertices_.size() * sizeof(AtlasVertex)),
+                     vertices_.data(), GL_STREAM_DRAW);
       gl_.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indexBuffer_.id());
-      gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices_.size() * 4), indices_.data(), GL_STREAM_DRAW);
+      gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices_.size() * 4),
+                     indices_.data(), GL_STREAM_DRAW);
       gl_.Enable(GL_DEPTH_TEST);
       gl_.DepthFunc(GL_LESS);
       gl_.Disable(GL_CULL_FACE);
       gl_.FrontFace(GL_CCW);
       for (int k = 0; k < 4; ++k) gl_.Enable(GL_CLIP_DISTANCE0_EXT + k);
-      gl_.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(indices_.size()), GL_UNSIGNED_INT, nullptr);
+      gl_.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(indices_.size()), GL_UNSIGNED_INT,
+                       nullptr);
       for (int k = 0; k < 4; ++k) gl_.Disable(GL_CLIP_DISTANCE0_EXT + k);
     }
     gl_.UseProgram(reduce_.id());
@@ -242,7 +317,8 @@ class RasterRenderer final : public ConeRenderer {
     gl_.MemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
     const auto* sums = static_cast<const float*>(
-        gl_.MapBufferRange(GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(centres.size() * 32), GL_MAP_READ_BIT));
+        gl_.MapBufferRange(GL_SHADER_STORAGE_BUFFER, 0,
+                           static_cast<GLsizeiptr>(centres.size() * 32), GL_MAP_READ_BIT));
     if (!sums) throw Error("raster bake: cannot map the reduction buffer");
     for (size_t s = 0; s < centres.size(); ++s) {
       const float* v = sums + 8 * s;
@@ -263,6 +339,8 @@ class RasterRenderer final : public ConeRenderer {
   std::vector<glm::vec3> positions_;
   uint32_t vertexCount_ = 0;
   std::vector<Level> levels_;
+  std::vector<Box> cellBounds_;
+  std::array<const Level*, kCells> chosen_{};
   std::vector<uint32_t> indices_;
   std::vector<AtlasVertex> vertices_;
   std::vector<uint32_t> lastGroup_, localIndex_;
@@ -278,8 +356,9 @@ class RasterRenderer final : public ConeRenderer {
 
 }  // namespace
 
-std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube,
-                                                 double lodErrorTexels, RasterStats* stats) {
+std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
+                                                 int cube, double lodErrorTexels,
+                                                 RasterStats* stats) {
   return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats);
 }
 

@@ -1,8 +1,12 @@
 // The fast bake path (--method raster): a batch of voxels' six faces rendered in one draw
 // into an atlas; triangles culled per face on the CPU at cluster granularity before they
-// reach the rasteriser; a coarser mesh (meshoptimizer) for voxels far enough away that its
-// error stays under `lodErrorTexels` of a cubemap texel; the reduction to cone sums in a
-// compute shader, so only five numbers per voxel are read back.
+// reach the rasteriser; the mesh welded on position and simplified (meshoptimizer) into
+// levels, a level chosen per voxel and per cell of a 4^3 grid over the object so that its
+// error, seen from the voxel at the cell's nearest point, stays under `lodErrorTexels` of a
+// cubemap texel; the reduction to cone sums in a compute shader, so only five numbers per
+// voxel are read back.  On llvmpipe the cost is the rasteriser's front end per submitted
+// triangle (vertex shading, setup and binning run on the calling thread), so what matters is
+// how many (triangle, face) pairs reach GL: RasterStats counts them.
 #pragma once
 
 #include <memory>
