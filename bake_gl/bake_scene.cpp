@@ -189,6 +189,18 @@ ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& p, const Deca
   return e;
 }
 
+std::vector<DecalBakeResult> bakeDecals(GlWorkerPool& pool, const std::vector<DecalPlan>& plans,
+                                        const BakeOptions& options) {
+  std::vector<DecalBakeResult> out;
+  if (plans.empty()) return out;
+  // The height-field render is one small draw; the integration runs on options.threads CPU threads.
+  pool.run([&](gl::Context& ctx, int worker) {
+    if (worker == 0)
+      for (const DecalPlan& d : plans) out.push_back(bakeDecal(ctx, decalRequest(d, options)));
+  });
+  return out;
+}
+
 nlohmann::json bakeSettingsJson(const BakeOptions& o) {
   return {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)},
           {"lod_error_texels", o.lodErrorTexels}};
@@ -277,11 +289,7 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
       baked.push_back({std::move(p), std::move(r)});
     }
   }
-  std::vector<DecalBakeResult> bakedDecals;
-  for (const DecalPlan& d : decals)
-    pool.run([&](gl::Context& ctx, int worker) {
-      if (worker == 0) bakedDecals.push_back(bakeDecal(ctx, decalRequest(d, options)));
-    });
+  const std::vector<DecalBakeResult> bakedDecals = bakeDecals(pool, decals, options);
 
   std::error_code ec;
   std::filesystem::create_directories(options.outDir, ec);

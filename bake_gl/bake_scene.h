@@ -80,6 +80,9 @@ std::string decalBakeKey(const DecalPlan& plan, const BakeOptions& options);
 ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& plan, const DecalBakeResult& baked,
                               const BakeOptions& options, const std::filesystem::path& dir);
 DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& options);
+// Bakes every decal on the pool's first worker (nothing is written).
+std::vector<DecalBakeResult> bakeDecals(GlWorkerPool& pool, const std::vector<DecalPlan>& plans,
+                                        const BakeOptions& options);
 
 struct BakeSummary {
   std::vector<ManifestEntry> entries;

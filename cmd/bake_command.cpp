@@ -44,8 +44,17 @@ struct BakeArgs {
 };
 
 // The same files a local bake writes, from the server's verified bytes; the manifest last.
+// Decals are baked here, before anything is written: the server bakes fields only.
 bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
-                                  const bake::BakeOptions& o, const nlohmann::json& extraSettings) {
+                                  const bake::BakeOptions& o, const nlohmann::json& extraSettings,
+                                  const std::vector<bake::DecalPlan>& decals) {
+  std::vector<bake::DecalBakeResult> bakedDecals;
+  std::string localGl;
+  if (!decals.empty()) {
+    bake::GlWorkerPool pool(o.backend, 1);
+    localGl = pool.description();
+    bakedDecals = bake::bakeDecals(pool, decals, o);
+  }
   std::error_code ec;
   std::filesystem::create_directories(o.outDir, ec);
   if (ec)
@@ -60,11 +69,14 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
   manifest.settings["gl_context"] = remote.glDescription;
   manifest.settings.update(extraSettings);
   manifest.entries = remote.entries;
+  for (size_t i = 0; i < decals.size(); ++i)
+    manifest.entries.push_back(bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, o.outDir));
   manifest.write(o.outDir / "manifest.json");
   bake::BakeSummary summary;
-  summary.entries = std::move(remote.entries);
+  summary.entries = manifest.entries;
+  for (const bake::DecalPlan& d : decals) summary.decalTexels += static_cast<size_t>(d.res.x) * d.res.y;
   summary.voxels = remote.voxels;
-  summary.glDescription = remote.glDescription;
+  summary.glDescription = remote.glDescription.empty() ? localGl : remote.glDescription;
   return summary;
 }
 
@@ -130,7 +142,7 @@ Action addBakeCommand(CLI::App& app) {
                          .dump(2)
                   << "\n";
       else if (!args->quiet)
-        std::printf("merged %zu shard(s): %zu field(s) in %s (manifest.json)\n", m.shards,
+        std::printf("merged %zu shard(s): %zu object(s) in %s (manifest.json)\n", m.shards,
                     m.objects, args->out.c_str());
       return 0;
     }
@@ -187,20 +199,23 @@ Action addBakeCommand(CLI::App& app) {
     } else {
       const auto start = std::chrono::steady_clock::now();
       const std::vector<bake::ObjectPlan> all = bake::planBake(scene, o);
+      const std::vector<bake::DecalPlan> allDecals = bake::planDecals(scene, o);
       std::vector<bake::ObjectPlan> plans = all;
+      std::vector<bake::DecalPlan> decals = allDecals;
       nlohmann::json extra = nlohmann::json::object();
       if (shard) {
-        extra["shard"] = server::shardJson(*shard, all);
+        extra["shard"] = server::shardJson(*shard, all, allDecals);
         plans = server::shareOf(all, *shard);
+        if (!server::shardBakesDecals(*shard)) decals.clear();
       }
       if (!args->server.empty()) {
-        if (!plans.empty() || shard) {
+        if (!plans.empty() || !decals.empty() || shard) {
           server::RemoteOptions remote{args->server, std::nullopt, o.progressBar};
           if (!args->tokenFile.empty()) remote.token = server::readTokenFile(args->tokenFile);
           server::RemoteBake r =
               plans.empty() ? server::RemoteBake{} : server::bakeRemotely(scene, plans, o, remote);
           fromCache = r.fromCache;
-          summary = writeRemoteBake(scene, std::move(r), o, extra);
+          summary = writeRemoteBake(scene, std::move(r), o, extra, decals);
         }
       } else {
         summary = server::bakeShareLocally(scene, all, plans, *shard, o);

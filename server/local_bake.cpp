@@ -7,8 +7,10 @@ namespace aof::server {
 bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::ObjectPlan>& all,
                                    const std::vector<bake::ObjectPlan>& share, const Shard& shard,
                                    bake::BakeOptions options) {
-  const nlohmann::json shardInfo = shardJson(shard, all);
-  if (share.empty()) {
+  const std::vector<bake::DecalPlan> decals = bake::planDecals(scene, options);
+  const nlohmann::json shardInfo = shardJson(shard, all, decals);
+  const bool withDecals = shardBakesDecals(shard) && !decals.empty();
+  if (share.empty() && !withDecals) {
     std::error_code ec;
     std::filesystem::create_directories(options.outDir, ec);
     if (ec)
@@ -26,6 +28,8 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
   }
   options.objects.clear();
   for (const bake::ObjectPlan& p : share) options.objects.push_back(p.name);
+  if (withDecals)
+    for (const bake::DecalPlan& d : decals) options.objects.push_back(d.name);
   // A file name depends on which other nodes are baked with it (clashing names get the node
   // index appended), so the share must name its files as the whole bake does.
   const std::vector<bake::ObjectPlan> replanned = bake::planBake(scene, options);
@@ -34,6 +38,13 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
       throw Error("--shard: node '" + share[i].name + "' would be written as " + replanned[i].stem +
                   " instead of " + share[i].stem +
                   " (its name clashes with another node's); rename one of them");
+  if (withDecals) {
+    const std::vector<bake::DecalPlan> replannedDecals = bake::planDecals(scene, options);
+    for (size_t i = 0; i < replannedDecals.size(); ++i)
+      if (replannedDecals[i].stem != decals[i].stem)
+        throw Error("--shard: node '" + decals[i].name + "' would be written as " + replannedDecals[i].stem +
+                    " instead of " + decals[i].stem + " (its name clashes with another node's); rename one of them");
+  }
   bake::BakeSummary summary = bake::bakeScene(scene, options);
   Manifest m = Manifest::read(options.outDir / "manifest.json");
   m.settings["shard"] = shardInfo;

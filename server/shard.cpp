@@ -73,9 +73,11 @@ std::vector<bake::ObjectPlan> shareOf(const std::vector<bake::ObjectPlan>& plans
   return share;
 }
 
-nlohmann::json shardJson(const Shard& s, const std::vector<bake::ObjectPlan>& all) {
+nlohmann::json shardJson(const Shard& s, const std::vector<bake::ObjectPlan>& all,
+                         const std::vector<bake::DecalPlan>& decals) {
   nlohmann::json names = nlohmann::json::array();
   for (const bake::ObjectPlan& p : all) names.push_back(p.name);
+  for (const bake::DecalPlan& d : decals) names.push_back(d.name);
   return {{"index", s.index}, {"count", s.count}, {"objects", names}};
 }
 

@@ -28,7 +28,11 @@ std::vector<bake::ObjectPlan> shareOf(const std::vector<bake::ObjectPlan>& plans
                                       const Shard& shard);
 
 // Recorded as manifest.settings.shard: {"index", "count", "objects": every node of the whole
-// bake, in order}, which is what --merge checks a set of shards against.
-nlohmann::json shardJson(const Shard& shard, const std::vector<bake::ObjectPlan>& all);
+// bake, in order (fields, then decals)}, which is what --merge checks a set of shards against.
+nlohmann::json shardJson(const Shard& shard, const std::vector<bake::ObjectPlan>& all,
+                         const std::vector<bake::DecalPlan>& decals = {});
+
+// Decals are cheap next to fields (one height-field draw each): shard 1 bakes all of them.
+inline bool shardBakesDecals(const Shard& shard) { return shard.index == 1; }
 
 }  // namespace aof::server

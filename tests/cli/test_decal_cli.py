@@ -1,0 +1,163 @@
+"""AO decals through the command line: the files a bake writes, the manifest entry, the apply on
+every engine, and every bad-input case refused with a clear error and nothing written."""
+import json
+import os
+import struct
+import subprocess
+import tempfile
+import unittest
+
+import gltf_writer as gw
+
+AOFIELD = os.environ["AOFIELD"]
+CAMERA = "eye=0,2.5,2;target=0,0,0;up=0,1,0;fov=50"
+
+
+def run(*args, **kw):
+    return subprocess.run([AOFIELD, *map(str, args)], capture_output=True, text=True, timeout=600, **kw)
+
+
+def slab(hx=0.6, h=0.08, hz=0.4, y0=0.0):
+    """A closed box from y0 to y0 + h, counter-clockwise seen from outside."""
+    p = [(x, y, z) for z in (-hz, hz) for y in (y0, y0 + h) for x in (-hx, hx)]
+    faces = [(0, 2, 6, 4), (1, 5, 7, 3), (0, 4, 5, 1), (2, 3, 7, 6), (0, 1, 3, 2), (4, 6, 7, 5)]
+    idx = []
+    for a, b, c, d in faces:
+        idx += [a, b, c, a, c, d]
+    return p, idx
+
+
+def decal_scene(decal, y0=0.0, ground=True):
+    pos, idx = slab(y0=y0)
+    meshes = [{"name": "Mat", "pos": pos, "idx": idx, "extras": {"aodecal": decal}}]
+    if ground:
+        gpos, gidx = gw.quad(10.0)
+        meshes.append({"name": "Ground", "pos": gpos, "idx": gidx})
+    return gw.document(meshes)
+
+
+class DecalCli(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.dir = self.tmp.name
+
+    def tearDown(self):
+        self.tmp.cleanup()
+
+    def path(self, name):
+        return os.path.join(self.dir, name)
+
+    def scene(self, doc, name="scene.gltf"):
+        gw.write(self.path(name), doc)
+        return self.path(name)
+
+    def bake(self, scene, out, *extra):
+        r = run("bake", scene, "-o", out, "--quiet", *extra)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "manifest.json")) as f:
+            return json.load(f)
+
+    def test_files_manifest_and_runtime_header(self):
+        scene = self.scene(decal_scene({"res": [64, 32], "plane": "auto", "height": 0.3}))
+        m = self.bake(scene, self.path("out"))
+        (entry,) = m["objects"]
+        self.assertEqual(entry["kind"], "decal")
+        self.assertEqual(entry["node"], "Mat")
+        self.assertEqual(entry["files"], {"exr": "Mat.aodecal.exr", "runtime": "Mat.aodecal"})
+        s = entry["settings"]
+        self.assertEqual(s["res"], [64, 32])
+        self.assertEqual(s["plane_source"], "auto")
+        self.assertAlmostEqual(s["plane"][1], 1.0)
+        self.assertAlmostEqual(s["plane"][3], 0.0, places=6)  # found the ground at y = 0
+        with open(self.path("out/Mat.aodecal"), "rb") as f:
+            data = f.read()
+        self.assertEqual(data[:8], b"AODECAL\0")
+        version, header, rx, ry, bx, by = struct.unpack_from("<6I", data, 8)
+        self.assertEqual((version, header, rx, ry, bx, by), (1, 128, 64, 32, 16, 8))
+        self.assertEqual(len(data), 128 + 16 * 8 * 16)  # DXT5: 16 bytes per 4x4 block
+        # Same inputs, same bytes, at any thread count.
+        self.bake(scene, self.path("again"), "--threads", "2")
+        for name in ("Mat.aodecal", "Mat.aodecal.exr"):
+            with open(self.path("out/" + name), "rb") as a, open(self.path("again/" + name), "rb") as b:
+                self.assertEqual(a.read(), b.read(), name)
+
+    def test_default_res_follows_the_footprint(self):
+        scene = self.scene(decal_scene({"plane": "auto", "height": 0.3}))
+        (entry,) = self.bake(scene, self.path("out"))["objects"]
+        u, v = entry["settings"]["res"]
+        self.assertEqual(max(u, v), 128)
+        self.assertTrue(64 <= min(u, v) <= 128)
+        self.assertGreater(u, v)  # the slab is longer along x
+
+    def test_apply_on_every_engine_darkens_the_ground_by_the_mat(self):
+        scene = self.scene(decal_scene({"res": [64, 48], "plane": [0, 1, 0, 0], "height": 0.3}))
+        self.bake(scene, self.path("f"))
+        self.assertEqual(run("gbuffer", scene, "--camera", CAMERA, "--size", "160x90", "-o", self.path("g.exr")).returncode, 0)
+        outs = {}
+        for engine in ("reference", "gl", "spu"):
+            out = self.path(engine + ".exr")
+            r = run("apply", scene, "--gbuffer", self.path("g.exr"), "--fields", self.path("f"), "-o", out,
+                    "--engine", engine)
+            self.assertEqual(r.returncode, 0, engine + ": " + r.stderr)
+            outs[engine] = out
+        for engine in ("gl", "spu"):
+            r = run("compare", outs[engine], outs["reference"], "--json")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertLessEqual(json.loads(r.stdout)["max"], 2.0 / 255, engine)
+        # The decal does darken something: against an image of ones the reference differs.
+        r = run("compare", outs["reference"], outs["reference"], "--json", "--below", "0.95")
+        self.assertGreater(json.loads(r.stdout)["count"], 50)
+
+    def refused(self, doc, needle, *extra):
+        scene = self.scene(doc)
+        out = self.path("bad")
+        r = run("bake", scene, "-o", out, "--quiet", *extra)
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn(needle, r.stderr)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        self.assertFalse(os.path.exists(out) and os.listdir(out), "nothing may be written")
+
+    def test_object_that_does_not_touch_its_plane(self):
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0, 0], "height": 0.3}, y0=0.5),
+                     "does not touch its plane")
+
+    def test_object_behind_its_plane(self):
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, -1, 0, -1], "height": 0.3}), "behind its plane")
+
+    def test_zero_or_missing_height(self):
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0}), "height")
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": -1}), "height")
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto"}), "height is required")
+
+    def test_res_out_of_range(self):
+        self.refused(decal_scene({"res": [2, 64], "plane": "auto", "height": 0.3}), "out of range")
+        self.refused(decal_scene({"res": [64, 5000], "plane": "auto", "height": 0.3}), "out of range")
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3}), "out of range", "--decal-res", "0,8")
+
+    def test_malformed_plane(self):
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 0, 0, 0], "height": 0.3}), "normal")
+        self.refused(decal_scene({"res": [64, 64], "plane": "floor", "height": 0.3}), "plane")
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0], "height": 0.3}), "plane")
+
+    def test_bad_decal_options(self):
+        scene = self.scene(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3}))
+        for flags in (["--decal-method", "magic"], ["--decal-interior", "maybe"], ["--decal-azimuths", "1"],
+                      ["--decal-rays", "0"], ["--decal-res", "64"]):
+            r = run("bake", scene, "-o", self.path("bad"), "--quiet", *flags)
+            self.assertNotEqual(r.returncode, 0, flags)
+            self.assertFalse(os.path.exists(self.path("bad")), flags)
+
+    def test_damaged_runtime_decal_is_refused_by_apply(self):
+        scene = self.scene(decal_scene({"res": [32, 32], "plane": "auto", "height": 0.3}))
+        self.bake(scene, self.path("f"))
+        with open(self.path("f/Mat.aodecal"), "r+b") as f:
+            f.truncate(200)
+        self.assertEqual(run("gbuffer", scene, "--camera", CAMERA, "--size", "64x36", "-o", self.path("g.exr")).returncode, 0)
+        r = run("apply", scene, "--gbuffer", self.path("g.exr"), "--fields", self.path("f"), "-o", self.path("a.exr"))
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("aodecal", r.stderr)
+        self.assertFalse(os.path.exists(self.path("a.exr")))
+
+
+if __name__ == "__main__":
+    unittest.main()
