@@ -23,8 +23,8 @@ constexpr int kSlots = 32;  // voxels per draw (the shader holds 64 eyes)
 constexpr size_t kClusterTriangles = 64;
 
 struct AtlasVertex {
-  glm::vec3 position;
-  int32_t code;  // slot * 6 + face
+  glm::vec4 clip;  // in its face's camera, before the tile's placement in the atlas
+  int32_t code;    // slot * 6 + face
 };
 
 struct Cluster {
@@ -60,22 +60,30 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
                  double error, const Box& b) {
   Level level;
   level.absoluteError = error;
-  const size_t triangles = indices.size() / 3;
   const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(triangles);
-  for (size_t t = 0; t < triangles; ++t) {
-    const glm::dvec3 c =
-        (glm::dvec3(positions[indices[3 * t]]) + glm::dvec3(positions[indices[3 * t + 1]]) +
-         glm::dvec3(positions[indices[3 * t + 2]])) /
-        3.0;
-    const glm::dvec3 u = glm::clamp((c - b.min) / extent, 0.0, 1.0) * 1023.0;
-    const glm::ivec3 cell = glm::min(glm::ivec3(u * (kGrid / 1024.0)), glm::ivec3(kGrid - 1));
-    const uint64_t cellIndex = static_cast<uint64_t>((cell.z * kGrid + cell.y) * kGrid + cell.x);
-    keyed[t] = {(cellIndex << 32) | spreadBits(static_cast<uint32_t>(u.x)) |
-                    (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
-                    (spreadBits(static_cast<uint32_t>(u.z)) << 2),
-                static_cast<uint32_t>(t)};
+  // A triangle belongs to every cell its bounds touch: where cells of different levels meet,
+  // each level then covers its whole cell and the gap is no wider than the levels' error
+  // (overlaps cost a few duplicates, never coverage).
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  auto cellOf = [&](const glm::dvec3& p) {
+    return glm::min(glm::ivec3(glm::clamp((p - b.min) / extent, 0.0, 1.0) * double(kGrid)),
+                    glm::ivec3(kGrid - 1));
+  };
+  for (size_t t = 0; t < indices.size() / 3; ++t) {
+    Box tb;
+    for (int k = 0; k < 3; ++k) tb.extend(glm::dvec3(positions[indices[3 * t + k]]));
+    const glm::dvec3 u = glm::clamp((tb.center() - b.min) / extent, 0.0, 1.0) * 1023.0;
+    const uint64_t morton = spreadBits(static_cast<uint32_t>(u.x)) |
+                            (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
+                            (spreadBits(static_cast<uint32_t>(u.z)) << 2);
+    const glm::ivec3 lo = cellOf(tb.min), hi = cellOf(tb.max);
+    for (int z = lo.z; z <= hi.z; ++z)
+      for (int y = lo.y; y <= hi.y; ++y)
+        for (int x = lo.x; x <= hi.x; ++x)
+          keyed.push_back({(static_cast<uint64_t>((z * kGrid + y) * kGrid + x) << 32) | morton,
+                           static_cast<uint32_t>(t)});
   }
+  const size_t triangles = keyed.size();
   std::stable_sort(keyed.begin(), keyed.end());
   for (const auto& [key, t] : keyed)
     for (int k = 0; k < 3; ++k) level.indices.push_back(indices[3 * t + k]);
@@ -132,6 +140,7 @@ class RasterRenderer final : public ConeRenderer {
     vertexCount_ = static_cast<uint32_t>(positions_.size());
     lastGroup_.assign(vertexCount_, ~0u);
     localIndex_.assign(vertexCount_, 0);
+    clip_.resize(vertexCount_);
     buildLevels(welded);
 
     program_ =
@@ -160,7 +169,7 @@ class RasterRenderer final : public ConeRenderer {
     gl_.BindVertexArray(vao_.id());
     gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
     gl_.EnableVertexAttribArray(0);
-    gl_.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(AtlasVertex), nullptr);
+    gl_.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(AtlasVertex), nullptr);
     gl_.EnableVertexAttribArray(1);
     gl_.VertexAttribIPointer(1, 1, GL_INT, sizeof(AtlasVertex),
                              reinterpret_cast<void*>(offsetof(AtlasVertex, code)));
@@ -238,14 +247,18 @@ class RasterRenderer final : public ConeRenderer {
     const double kSqrt2 = std::sqrt(2.0);
     indices_.clear();
     vertices_.clear();
-    std::vector<glm::vec4> eyes(kSlots, glm::vec4(0, 0, 0, 1));
     for (size_t s = 0; s < centres.size(); ++s) {
       const glm::dvec3 eye = centres[s] - origin_;
-      eyes[s] =
-          glm::vec4(glm::vec3(eye), static_cast<float>(depthRangeFor(localBounds_, eye).farPlane));
+      const glm::vec3 eyeF(eye);
+      // The perspective projection of a 90-degree face, near = 1e-5 far (depth_range.h).
+      const float farPlane = static_cast<float>(depthRangeFor(localBounds_, eye).farPlane);
+      const float nearPlane = farPlane * 1.0e-5f;
+      const float depthA = (farPlane + nearPlane) / (nearPlane - farPlane);
+      const float depthB = 2.0f * farPlane * nearPlane / (nearPlane - farPlane);
       for (int cell = 0; cell < kCells; ++cell) chosen_[cell] = &levelFor(eye, cell);
       for (int f = 0; f < 6; ++f) {
         const CubeFace& face = cubeFaces()[f];
+        const glm::vec3 F(face.forward), R(face.right), U(face.up);
         const int32_t code = static_cast<int32_t>(s) * 6 + f;
         const uint32_t group = groupCounter_++;
         for (int cell = 0; cell < kCells; ++cell) {
@@ -260,16 +273,35 @@ class RasterRenderer final : public ConeRenderer {
             const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
             if (!containsEye && (fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r))
               continue;
-            // Each (voxel, face) gets its own compact copy of the vertices it uses, so the draw's
-            // index range stays small (llvmpipe shades index ranges, not just used indices).
-            for (uint32_t k = 0; k < c.indexCount; ++k) {
-              const uint32_t v = level.indices[c.firstIndex + k];
-              if (lastGroup_[v] != group) {
-                lastGroup_[v] = group;
-                localIndex_[v] = static_cast<uint32_t>(vertices_.size());
-                vertices_.push_back({positions_[v], code});
+            // Each (voxel, face) gets its own compact copy of the vertices its surviving
+            // triangles use, so the draw's index range stays small (llvmpipe shades index
+            // ranges, not just used indices).  A triangle wholly outside one side of the face's
+            // frustum, or behind the eye, is dropped here: cheaper than in GL's front end.
+            for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
+              uint32_t outside = ~0u;
+              for (int corner = 0; corner < 3; ++corner) {
+                const uint32_t v = level.indices[k + corner];
+                if (lastGroup_[v] != group) {
+                  lastGroup_[v] = group;
+                  localIndex_[v] = ~0u;
+                  const glm::vec3 p = positions_[v] - eyeF;
+                  const float depth = glm::dot(F, p);
+                  clip_[v] =
+                      glm::vec4(glm::dot(R, p), glm::dot(U, p), -depthA * depth + depthB, depth);
+                }
+                const glm::vec4& q = clip_[v];
+                outside &= (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) | (q.y < -q.w ? 4u : 0u) |
+                           (q.y > q.w ? 8u : 0u) | (q.w <= 0.0f ? 16u : 0u);
               }
-              indices_.push_back(localIndex_[v]);
+              if (outside) continue;
+              for (int corner = 0; corner < 3; ++corner) {
+                const uint32_t v = level.indices[k + corner];
+                if (localIndex_[v] == ~0u) {
+                  localIndex_[v] = static_cast<uint32_t>(vertices_.size());
+                  vertices_.push_back({clip_[v], code});
+                }
+                indices_.push_back(localIndex_[v]);
+              }
             }
           }
         }
@@ -288,7 +320,6 @@ class RasterRenderer final : public ConeRenderer {
       gl_.Uniform1i(gl_.GetUniformLocation(program_.id(), "tileSize"), n_);
       gl_.Uniform2f(gl_.GetUniformLocation(program_.id(), "atlasSize"), static_cast<float>(atlasW_),
                     static_cast<float>(atlasH_));
-      gl_.Uniform4fv(gl_.GetUniformLocation(program_.id(), "eyes"), kSlots, &eyes[0].x);
       gl_.BindVertexArray(vao_.id());
       gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
       gl_.BufferData(GL_ARRAY_BUFFER,
@@ -344,6 +375,7 @@ class RasterRenderer final : public ConeRenderer {
   std::vector<uint32_t> indices_;
   std::vector<AtlasVertex> vertices_;
   std::vector<uint32_t> lastGroup_, localIndex_;
+  std::vector<glm::vec4> clip_;  // per vertex, for the (voxel, face) group in lastGroup_
   uint32_t groupCounter_ = 0;
   int atlasW_ = 0, atlasH_ = 0;
   gl::Program program_, reduce_;
