@@ -218,18 +218,23 @@ int voxels(const Args& a) {
               a.truthCube);
   std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s\n", "method", "voxels", "rendered", "seconds",
               "voxels/s", "MAE(A)", "max|dA|", "Mtri/s");
-  for (const std::string& label : a.methods) {
+  // Objects outer, methods inner: on a shared machine the load drifts, and the methods'
+  // ratios should see the same load.
+  struct Tally {
     size_t voxels = 0, rendered = 0, submitted = 0;
     double seconds = 0.0, errorSum = 0.0, errorMax = 0.0;
-    for (size_t i = 0; i < plans.size(); ++i) {
-      const ObjectPlan& p = plans[i];
+  };
+  std::vector<Tally> tally(a.methods.size());
+  for (size_t i = 0; i < plans.size(); ++i) {
+    const ObjectPlan& p = plans[i];
+    for (size_t m = 0; m < a.methods.size(); ++m) {
       FieldBakeRequest req{.object = &p.geometry, .res = p.res, .box = p.box, .cube = p.cube};
       // LABEL: METHOD[:lod=E][:refine=T][:cube=N]
-      std::string rest = label;
-      req.method = parseMethod(rest.substr(0, rest.find(':'))).value_or(Method::Raster);
+      const std::string& label = a.methods[m];
+      req.method = parseMethod(label.substr(0, label.find(':'))).value_or(Method::Raster);
       req.lodErrorTexels = a.lodError;
-      for (size_t at = rest.find(':'); at != std::string::npos; at = rest.find(':', at + 1)) {
-        const std::string opt = rest.substr(at + 1, rest.find(':', at + 1) - at - 1);
+      for (size_t at = label.find(':'); at != std::string::npos; at = label.find(':', at + 1)) {
+        const std::string opt = label.substr(at + 1, label.find(':', at + 1) - at - 1);
         if (opt.rfind("lod=", 0) == 0)
           req.lodErrorTexels = std::stod(opt.substr(4));
         else if (opt.rfind("refine=", 0) == 0)
@@ -240,21 +245,25 @@ int voxels(const Args& a) {
           throw Error("unknown method option " + opt);
       }
       const FieldBakeResult r = bakeField(pool, req);
-      voxels += r.field.voxelCount();
-      rendered += r.renderedVoxels;
-      submitted += r.raster.trianglesSubmitted;
-      seconds += r.seconds;
+      Tally& t = tally[m];
+      t.voxels += r.field.voxelCount();
+      t.rendered += r.renderedVoxels;
+      t.submitted += r.raster.trianglesSubmitted;
+      t.seconds += r.seconds;
       if (i < truth.size())
         for (size_t v = 0; v < r.field.voxelCount(); ++v) {
           const double e = std::abs(r.field.voxels[v].w - truth[i].voxels[v].w);
-          errorSum += e;
-          errorMax = std::max(errorMax, e);
+          t.errorSum += e;
+          t.errorMax = std::max(t.errorMax, e);
         }
     }
-    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f\n", label.c_str(), voxels,
-                rendered, seconds, voxels / seconds, truth.empty() ? 0.0 : errorSum / voxels,
-                errorMax, submitted / seconds / 1e6);
-    std::fflush(stdout);
+  }
+  for (size_t m = 0; m < a.methods.size(); ++m) {
+    const Tally& t = tally[m];
+    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f\n", a.methods[m].c_str(),
+                t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
+                truth.empty() ? 0.0 : t.errorSum / t.voxels, t.errorMax,
+                t.submitted / t.seconds / 1e6);
   }
   return 0;
 }

@@ -37,6 +37,7 @@ struct Cluster {
 // their centroid; within a cell, clusters for per-face culling.
 struct Level {
   std::vector<uint32_t> indices;  // cell-major, cluster-ordered within a cell
+  std::vector<uint16_t> spans;    // per triangle of `indices`: the cells it touches (packSpan)
   std::vector<Cluster> clusters;
   std::vector<uint32_t> cellFirstCluster;  // kCells + 1 offsets into `clusters`
   double absoluteError = 0.0;              // object units
@@ -44,6 +45,11 @@ struct Level {
 
 constexpr int kGrid = 4;  // cells per axis for the choice of level
 constexpr int kCells = kGrid * kGrid * kGrid;
+static_assert(kGrid <= 4, "a span packs two cells' coordinates in 2 bits each");
+
+uint16_t packSpan(const glm::ivec3& lo, const glm::ivec3& hi) {
+  return static_cast<uint16_t>(lo.x | lo.y << 2 | lo.z << 4 | hi.x << 6 | hi.y << 8 | hi.z << 10);
+}
 
 uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
   v &= 1023u;
@@ -65,6 +71,7 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   // each level then covers its whole cell and the gap is no wider than the levels' error
   // (overlaps cost a few duplicates, never coverage).
   std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  std::vector<uint16_t> spanOf(indices.size() / 3);
   auto cellOf = [&](const glm::dvec3& p) {
     return glm::min(glm::ivec3(glm::clamp((p - b.min) / extent, 0.0, 1.0) * double(kGrid)),
                     glm::ivec3(kGrid - 1));
@@ -77,6 +84,7 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
                             (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
                             (spreadBits(static_cast<uint32_t>(u.z)) << 2);
     const glm::ivec3 lo = cellOf(tb.min), hi = cellOf(tb.max);
+    spanOf[t] = packSpan(lo, hi);
     for (int z = lo.z; z <= hi.z; ++z)
       for (int y = lo.y; y <= hi.y; ++y)
         for (int x = lo.x; x <= hi.x; ++x)
@@ -85,8 +93,10 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   }
   const size_t triangles = keyed.size();
   std::stable_sort(keyed.begin(), keyed.end());
-  for (const auto& [key, t] : keyed)
+  for (const auto& [key, t] : keyed) {
     for (int k = 0; k < 3; ++k) level.indices.push_back(indices[3 * t + k]);
+    level.spans.push_back(spanOf[t]);
+  }
   level.cellFirstCluster.assign(kCells + 1, 0);
   for (size_t first = 0; first < triangles;) {
     const uint64_t cell = keyed[first].first >> 32;
@@ -202,14 +212,16 @@ class RasterRenderer final : public ConeRenderer {
   void buildLevels(const std::vector<uint32_t>& indices) {
     levels_.push_back(clusterise(positions_, indices, 0.0, localBounds_));
     if (lodErrorTexels_ > 0.0 && indices.size() >= 3 * 512) addSimplifiedLevels(indices);
-    // Each cell's bounds over every level, for the distance that picks the cell's level.
+    // Each cell's own box of the grid, for the distance that picks the cell's level: the
+    // cell's part of the surface lies in it (its triangles reach further, but beyond the box
+    // the neighbouring cells' own choices cover the surface).
     cellBounds_.assign(kCells, Box{});
-    for (const Level& l : levels_)
-      for (int c = 0; c < kCells; ++c)
-        for (uint32_t k = l.cellFirstCluster[c]; k < l.cellFirstCluster[c + 1]; ++k) {
-          const Cluster& cl = l.clusters[k];
-          cellBounds_[c].extend(cl.centre - glm::dvec3(cl.radius));
-          cellBounds_[c].extend(cl.centre + glm::dvec3(cl.radius));
+    const glm::dvec3 cellSize = localBounds_.size() / double(kGrid);
+    for (int z = 0; z < kGrid; ++z)
+      for (int y = 0; y < kGrid; ++y)
+        for (int x = 0; x < kGrid; ++x) {
+          const glm::dvec3 lo = localBounds_.min + glm::dvec3(x, y, z) * cellSize;
+          cellBounds_[(z * kGrid + y) * kGrid + x] = Box{lo, lo + cellSize};
         }
   }
 
@@ -241,6 +253,21 @@ class RasterRenderer final : public ConeRenderer {
     for (const Level& l : levels_)
       if (l.absoluteError <= allowed) best = &l;
     return *best;
+  }
+
+  // A triangle listed in several cells is drawn from the first of them that chose its level.
+  bool drawnFrom(const Level& level, int cell, size_t triangle) const {
+    const uint16_t span = level.spans[triangle];
+    const int lx = span & 3, ly = span >> 2 & 3, lz = span >> 4 & 3;
+    const int hx = span >> 6 & 3, hy = span >> 8 & 3, hz = span >> 10 & 3;
+    if (lx == hx && ly == hy && lz == hz) return true;
+    for (int z = lz; z <= hz; ++z)
+      for (int y = ly; y <= hy; ++y)
+        for (int x = lx; x <= hx; ++x) {
+          const int other = (z * kGrid + y) * kGrid + x;
+          if (chosen_[other] == &level) return other == cell;
+        }
+    return false;
   }
 
   void renderBatch(std::span<const glm::dvec3> centres, std::span<ConeSums> out) {
@@ -293,7 +320,7 @@ class RasterRenderer final : public ConeRenderer {
                 outside &= (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) | (q.y < -q.w ? 4u : 0u) |
                            (q.y > q.w ? 8u : 0u) | (q.w <= 0.0f ? 16u : 0u);
               }
-              if (outside) continue;
+              if (outside || !drawnFrom(level, cell, k / 3)) continue;
               for (int corner = 0; corner < 3; ++corner) {
                 const uint32_t v = level.indices[k + corner];
                 if (localIndex_[v] == ~0u) {
