@@ -61,7 +61,7 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
   const std::string file = scene.displayName();
   std::vector<int> selected;
   for (int n : selectedNodes(scene, options))
-    if (!scene.nodes()[n].decal) selected.push_back(n);
+    if (!scene.nodes()[n].decal || options.decalsAsFields) selected.push_back(n);
   if (options.res) checkRes(*options.res, "--res");
   if (options.cube && (*options.cube < kMinCube || *options.cube > kMaxCube))
     throw Error("--cube " + std::to_string(*options.cube) + " is out of range " + std::to_string(kMinCube) + ".." +
@@ -111,7 +111,7 @@ std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options
   for (const ObjectPlan& p : planBake(scene, options)) stems.insert(p.stem);
   std::vector<DecalPlan> plans;
   for (int n : selectedNodes(scene, options)) {
-    if (!scene.nodes()[n].decal) continue;
+    if (!scene.nodes()[n].decal || options.decalsAsFields) continue;
     DecalPlan p = planDecal(scene, n, {.res = options.decalRes, .resScale = options.resScale});
     p.stem = fileStem(p.name);
     if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);

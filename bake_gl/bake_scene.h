@@ -43,6 +43,7 @@ struct BakeOptions {
   bool decalFillInterior = true;
   int decalAzimuths = 64;
   int decalRays = 256;
+  bool decalsAsFields = false;  // bake the extras.aodecal nodes as fields (the report's same-memory comparison)
 };
 
 struct ObjectPlan {

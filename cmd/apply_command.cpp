@@ -19,7 +19,7 @@ namespace aof::cmd {
 Action addApplyCommand(CLI::App& app) {
   struct Args {
     std::string scene, gbuffer, fields, out, png, engine = "reference", model = "cap", scope = "self",
-        format = "rgba8", gl = "auto";
+        format = "rgba8", gl = "auto", decalSelf = "skip";
     double normalOffset = 0.5;
     int bench = 0;
     int spus = 6, tile = 64, lsKib = 256;
@@ -27,7 +27,7 @@ Action addApplyCommand(CLI::App& app) {
     bool countCycles = false, normalsOnDemand = false;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* c = app.add_subcommand("apply", "Apply baked AO fields to a G-buffer");
+  CLI::App* c = app.add_subcommand("apply", "Apply baked AO fields and decals to a G-buffer");
   c->add_option("scene", a->scene, "glTF 2.0 scene that places the fields")->required();
   c->add_option("--gbuffer", a->gbuffer, "G-buffer EXR from aofield gbuffer")->required();
   c->add_option("--fields", a->fields, "Directory written by aofield bake")->required();
@@ -39,6 +39,8 @@ Action addApplyCommand(CLI::App& app) {
   c->add_option("--offset-scope", a->scope, "Offset pixels of the field's own object (self) or all")->capture_default_str();
   c->add_option("--field-format", a->format, "rgba8 (runtime .aofield) or float (.aofield.exr)")->capture_default_str();
   c->add_option("--gl", a->gl, "GL backend for --engine gl: auto, egl or osmesa")->capture_default_str();
+  c->add_option("--decal-self", a->decalSelf, "A decal on its own object's pixels: skip or apply (docs/decals.md)")
+      ->capture_default_str();
   c->add_option("--bench", a->bench, "Run the apply N times after a warm-up and print its timing");
   // --engine spu (docs/spu-engine.md).
   std::vector<CLI::Option*> spuOptions = {
@@ -65,6 +67,9 @@ Action addApplyCommand(CLI::App& app) {
     if (!std::isfinite(a->normalOffset) || std::abs(a->normalOffset) > 16)
       throw Error("--normal-offset must be a finite number of voxels in [-16, 16]");
     s.normalOffset = a->normalOffset;
+    if (a->decalSelf != "skip" && a->decalSelf != "apply")
+      throw Error("--decal-self '" + a->decalSelf + "': expected skip or apply");
+    s.decalOnSelf = a->decalSelf == "apply";
     if (a->bench < 0 || a->bench > 100000) throw Error("--bench must be between 0 and 100000");
     if (a->engine != "reference" && a->engine != "gl" && a->engine != "spu")
       throw Error("--engine '" + a->engine + "': expected reference, gl or spu");

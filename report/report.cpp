@@ -15,6 +15,7 @@
 #include "gbuffer/gbuffer_renderer.h"
 #include "measure/compare.h"
 #include "measure/truth.h"
+#include "report/decal_study.h"
 #include "report/heatmap.h"
 
 namespace aof::report {
@@ -136,6 +137,7 @@ class Sweep {
       }
     }
     writeImages(*ctx);
+    studyDecals();
     writeCsv();
     writeMarkdown();
     plot();
@@ -184,14 +186,18 @@ class Sweep {
     const bake::BakeSummary summary = bake::bakeScene(scene_, b);
     set.bakeSeconds = secondsSince(start);
     set.voxels = summary.voxels;
-    if (summary.entries.empty()) throw Error(scene_.displayName() + ": no node carries extras.aofield; nothing to report");
+    if (summary.entries.empty())
+      throw Error(scene_.displayName() + ": no node carries extras.aofield or extras.aodecal; nothing to report");
+    size_t fields = 0;
     for (const ManifestEntry& e : summary.entries) {
+      if (e.kind != "field") continue;  // decals have their own section
       set.rgba8Bytes += static_cast<double>(std::filesystem::file_size(set.dir / e.files.at("runtime")));
       const auto& r = e.settings.at("res");
       set.floatBytes += 16.0 * r[0].get<double>() * r[1].get<double>() * r[2].get<double>();
+      ++fields;
     }
-    set.rgba8Bytes /= summary.entries.size();
-    set.floatBytes /= summary.entries.size();
+    set.rgba8Bytes /= std::max<size_t>(fields, 1);
+    set.floatBytes /= std::max<size_t>(fields, 1);
     return set;
   }
 
@@ -223,6 +229,15 @@ class Sweep {
     r.self = measure::compare(masked(ao, v.selfPixel, true), masked(v.truth, v.selfPixel, true), c);
     r.other = measure::compare(masked(ao, v.selfPixel, false), masked(v.truth, v.selfPixel, false), c);
     return r;
+  }
+
+  void studyDecals() {
+    std::vector<DecalStudyView> views;
+    for (const View& v : views_) views.push_back({v.camera, &v.gbuffer, &v.truth});
+    for (const BakedSet& s : sets_)
+      if (s.config.id() == defaultConfig_.id())
+        decals_ = report::studyDecals(scene_, views, s.dir, o_.outDir, o_.backend);
+    if (!decals_.csv.empty()) writeFileAtomically(o_.outDir / "decals.csv", decals_.csv);
   }
 
   void writeImages(gl::Context&) {
@@ -291,6 +306,7 @@ class Sweep {
           r.engine == "reference" && r.settings.model == OcclusionModel::Cap)
         md << "| " << r.camera << " | " << toString(r.config.boundary) << " | " << apply::toString(r.settings.format)
            << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " | " << fmt(r.all.mae) << " |\n";
+    if (!decals_.markdown.empty()) md << "\n" << decals_.markdown;
     md << "\n## Plots and images\n\n![error against bake time](error_vs_bake_time.png)\n"
           "![error against apply time](error_vs_apply_time.png)\n\n"
           "Default settings, first camera: ![AO](ao.png) ![truth](truth.png) ![|error|, black 0 to white 0.1](error.png)\n";
@@ -312,6 +328,7 @@ class Sweep {
   std::vector<View> views_;
   std::vector<BakedSet> sets_;
   std::vector<Row> rows_;
+  DecalStudy decals_;
 };
 
 }  // namespace
