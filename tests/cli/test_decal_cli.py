@@ -75,11 +75,14 @@ class DecalCli(unittest.TestCase):
         version, header, rx, ry, bx, by = struct.unpack_from("<6I", data, 8)
         self.assertEqual((version, header, rx, ry, bx, by), (1, 128, 64, 32, 16, 8))
         self.assertEqual(len(data), 128 + 16 * 8 * 16)  # DXT5: 16 bytes per 4x4 block
-        # Same inputs, same bytes, at any thread count.
-        self.bake(scene, self.path("again"), "--threads", "2")
-        for name in ("Mat.aodecal", "Mat.aodecal.exr"):
-            with open(self.path("out/" + name), "rb") as a, open(self.path("again/" + name), "rb") as b:
-                self.assertEqual(a.read(), b.read(), name)
+        # Same inputs, same bytes, at any thread count and on either GL backend (both are
+        # llvmpipe here: the height field is rasterised alike).
+        self.bake(scene, self.path("again"), "--threads", "2", "--gl", "egl")
+        self.bake(scene, self.path("osmesa"), "--gl", "osmesa")
+        for other in ("again", "osmesa"):
+            for name in ("Mat.aodecal", "Mat.aodecal.exr"):
+                with open(self.path("out/" + name), "rb") as a, open(self.path(other + "/" + name), "rb") as b:
+                    self.assertEqual(a.read(), b.read(), other + "/" + name)
 
     def test_default_res_follows_the_footprint(self):
         scene = self.scene(decal_scene({"plane": "auto", "height": 0.3}))
