@@ -216,13 +216,13 @@ int voxels(const Args& a) {
   }
   std::printf("%zu object(s), %zu triangles; truth: raycast cube %d\n", plans.size(), triangles,
               a.truthCube);
-  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s\n", "method", "voxels", "rendered", "seconds",
-              "voxels/s", "MAE(A)", "max|dA|", "Mtri/s");
+  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s %9s %12s\n", "method", "voxels", "rendered",
+              "seconds", "voxels/s", "MAE(A)", "max|dA|", "Mtri/s", "CPU_s", "voxels/CPU_s");
   // Objects outer, methods inner: on a shared machine the load drifts, and the methods'
   // ratios should see the same load.
   struct Tally {
     size_t voxels = 0, rendered = 0, submitted = 0;
-    double seconds = 0.0, errorSum = 0.0, errorMax = 0.0;
+    double seconds = 0.0, cpu = 0.0, errorSum = 0.0, errorMax = 0.0;
   };
   std::vector<Tally> tally(a.methods.size());
   for (size_t i = 0; i < plans.size(); ++i) {
@@ -244,8 +244,10 @@ int voxels(const Args& a) {
         else
           throw Error("unknown method option " + opt);
       }
+      const double cpu0 = cpuSeconds();
       const FieldBakeResult r = bakeField(pool, req);
       Tally& t = tally[m];
+      t.cpu += cpuSeconds() - cpu0;
       t.voxels += r.field.voxelCount();
       t.rendered += r.renderedVoxels;
       t.submitted += r.raster.trianglesSubmitted;
@@ -260,10 +262,10 @@ int voxels(const Args& a) {
   }
   for (size_t m = 0; m < a.methods.size(); ++m) {
     const Tally& t = tally[m];
-    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f\n", a.methods[m].c_str(),
-                t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
+    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f %9.3f %12.0f\n",
+                a.methods[m].c_str(), t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
                 truth.empty() ? 0.0 : t.errorSum / t.voxels, t.errorMax,
-                t.submitted / t.seconds / 1e6);
+                t.submitted / t.seconds / 1e6, t.cpu, t.voxels / t.cpu);
   }
   return 0;
 }

@@ -40,6 +40,7 @@ struct Level {
   std::vector<uint16_t> spans;    // per triangle of `indices`: the cells it touches (packSpan)
   std::vector<Cluster> clusters;
   std::vector<uint32_t> cellFirstCluster;  // kCells + 1 offsets into `clusters`
+  std::vector<Box> cellBounds;             // per cell: see buildLevels
   double absoluteError = 0.0;              // object units
 };
 
@@ -212,17 +213,26 @@ class RasterRenderer final : public ConeRenderer {
   void buildLevels(const std::vector<uint32_t>& indices) {
     levels_.push_back(clusterise(positions_, indices, 0.0, localBounds_));
     if (lodErrorTexels_ > 0.0 && indices.size() >= 3 * 512) addSimplifiedLevels(indices);
-    // Each cell's own box of the grid, for the distance that picks the cell's level: the
-    // cell's part of the surface lies in it (its triangles reach further, but beyond the box
-    // the neighbouring cells' own choices cover the surface).
-    cellBounds_.assign(kCells, Box{});
+    // Per level and cell, where that level's error can be seen from: the cell's box of the
+    // grid (where the surface it stands for lies) and the bounds of the level's triangles
+    // listed in the cell (a coarse triangle reaches beyond its cell).
     const glm::dvec3 cellSize = localBounds_.size() / double(kGrid);
-    for (int z = 0; z < kGrid; ++z)
-      for (int y = 0; y < kGrid; ++y)
-        for (int x = 0; x < kGrid; ++x) {
-          const glm::dvec3 lo = localBounds_.min + glm::dvec3(x, y, z) * cellSize;
-          cellBounds_[(z * kGrid + y) * kGrid + x] = Box{lo, lo + cellSize};
-        }
+    for (Level& l : levels_) {
+      l.cellBounds.assign(kCells, Box{});
+      for (int z = 0; z < kGrid; ++z)
+        for (int y = 0; y < kGrid; ++y)
+          for (int x = 0; x < kGrid; ++x) {
+            const int c = (z * kGrid + y) * kGrid + x;
+            const glm::dvec3 lo = localBounds_.min + glm::dvec3(x, y, z) * cellSize;
+            Box& b = l.cellBounds[c];
+            b = Box{lo, lo + cellSize};
+            for (uint32_t k = l.cellFirstCluster[c]; k < l.cellFirstCluster[c + 1]; ++k) {
+              const Cluster& cl = l.clusters[k];
+              b.extend(cl.centre - glm::dvec3(cl.radius));
+              b.extend(cl.centre + glm::dvec3(cl.radius));
+            }
+          }
+    }
   }
 
   void addSimplifiedLevels(const std::vector<uint32_t>& indices) {
@@ -246,12 +256,12 @@ class RasterRenderer final : public ConeRenderer {
   // lodErrorTexels of the smallest texel (an N x N face's corner texel subtends about
   // (2 / N) / 3 rad).  Cells meet with gaps no wider than the coarser level's error.
   const Level& levelFor(const glm::dvec3& eye, int cell) const {
-    const Box& b = cellBounds_[cell];
-    const double distance = glm::length(eye - glm::clamp(eye, b.min, b.max));
-    const double allowed = lodErrorTexels_ * (2.0 / n_) / 3.0 * distance;
     const Level* best = &levels_[0];
-    for (const Level& l : levels_)
-      if (l.absoluteError <= allowed) best = &l;
+    for (const Level& l : levels_) {
+      const Box& b = l.cellBounds[cell];
+      const double distance = glm::length(eye - glm::clamp(eye, b.min, b.max));
+      if (l.absoluteError <= lodErrorTexels_ * (2.0 / n_) / 3.0 * distance) best = &l;
+    }
     return *best;
   }
 
@@ -397,7 +407,6 @@ class RasterRenderer final : public ConeRenderer {
   std::vector<glm::vec3> positions_;
   uint32_t vertexCount_ = 0;
   std::vector<Level> levels_;
-  std::vector<Box> cellBounds_;
   std::array<const Level*, kCells> chosen_{};
   std::vector<uint32_t> indices_;
   std::vector<AtlasVertex> vertices_;
