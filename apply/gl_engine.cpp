@@ -19,7 +19,7 @@ namespace {
 constexpr int kMaskWidth = 4096;
 constexpr GLenum kCompressedRgbaDxt5 = 0x83F3;  // GL_COMPRESSED_RGBA_S3TC_DXT5_EXT
 
-struct FieldResources {
+struct FieldResources {  // a field's or decal's texture and self mask
   gl::Texture volume, mask;
 };
 
@@ -148,14 +148,7 @@ class GlEngine final : public Engine {
       const FieldInstance& f = fields_->fields[k];
       const gl::Program& program = programs_[f.format == FieldFormat::Float ? 1 : 0];
       const GLuint p = program.id();
-      gl_.UseProgram(p);
-      bindTexture(p, "normalDepth", 0, GL_TEXTURE_2D, normalDepth_.id());
-      bindTexture(p, "objectIds", 1, GL_TEXTURE_2D, objectIds_.id());
-      bindTexture(p, "selfMask", 2, GL_TEXTURE_2D, resources_[k].mask.id());
-      bindTexture(p, "field", 3, GL_TEXTURE_3D, resources_[k].volume.id());
-      gl_.Uniform1i(gl_.GetUniformLocation(p, "selfMaskWidth"), kMaskWidth);
-      gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(w), static_cast<float>(h));
-      gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"), static_cast<float>(std::tan(0.5 * g.camera.yfov)));
+      useProgram(p, resources_[k], "field", GL_TEXTURE_3D);
       const glm::mat4 objectFromCamera(f.objectFromWorld * cameraToWorld);
       gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "objectFromCamera"), 1, GL_FALSE, glm::value_ptr(objectFromCamera));
       const glm::vec3 lo(f.box.min), hi(f.box.max), voxel(f.voxelSize());
@@ -179,14 +172,7 @@ class GlEngine final : public Engine {
     for (size_t k = 0; k < fields_->decals.size(); ++k) {
       const DecalInstance& d = fields_->decals[k];
       const GLuint p = decalPrograms_[d.format == FieldFormat::Float ? 1 : 0].id();
-      gl_.UseProgram(p);
-      bindTexture(p, "normalDepth", 0, GL_TEXTURE_2D, normalDepth_.id());
-      bindTexture(p, "objectIds", 1, GL_TEXTURE_2D, objectIds_.id());
-      bindTexture(p, "selfMask", 2, GL_TEXTURE_2D, decalResources_[k].mask.id());
-      bindTexture(p, "decal", 3, GL_TEXTURE_2D, decalResources_[k].volume.id());
-      gl_.Uniform1i(gl_.GetUniformLocation(p, "selfMaskWidth"), kMaskWidth);
-      gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(w), static_cast<float>(h));
-      gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"), static_cast<float>(std::tan(0.5 * g.camera.yfov)));
+      useProgram(p, decalResources_[k], "decal", GL_TEXTURE_2D);
       const glm::mat4 decalFromCamera(d.decalFromWorld * cameraToWorld);
       gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "decalFromCamera"), 1, GL_FALSE, glm::value_ptr(decalFromCamera));
       gl_.Uniform2i(gl_.GetUniformLocation(p, "res"), d.res.x, d.res.y);
@@ -227,6 +213,20 @@ class GlEngine final : public Engine {
     gl_.TexParameteri(target, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     gl_.TexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     gl_.Uniform1i(gl_.GetUniformLocation(program, name), unit);
+  }
+
+  // The program with what every deferred pass reads: the G-buffer, the self mask, the
+  // object's texture (unit 3), the image geometry.
+  void useProgram(GLuint p, const FieldResources& r, const char* textureName, GLenum textureTarget) {
+    const GBuffer& g = *gbuffer_;
+    gl_.UseProgram(p);
+    bindTexture(p, "normalDepth", 0, GL_TEXTURE_2D, normalDepth_.id());
+    bindTexture(p, "objectIds", 1, GL_TEXTURE_2D, objectIds_.id());
+    bindTexture(p, "selfMask", 2, GL_TEXTURE_2D, r.mask.id());
+    bindTexture(p, textureName, 3, textureTarget, r.volume.id());
+    gl_.Uniform1i(gl_.GetUniformLocation(p, "selfMaskWidth"), kMaskWidth);
+    gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(g.width()), static_cast<float>(g.height()));
+    gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"), static_cast<float>(std::tan(0.5 * g.camera.yfov)));
   }
 
   void uploadMask(const gl::Texture& texture, const std::vector<uint8_t>& isSelf) {

@@ -7,27 +7,11 @@
 #include <fstream>
 
 #include "base/atomic_file.h"
+#include "base/binary_io.h"
 #include "base/error.h"
 
 namespace aof {
 namespace {
-
-uint8_t unorm8(float v) {
-  if (!(v > 0.0f)) return 0;  // NaN and negatives
-  if (v >= 1.0f) return 255;
-  return static_cast<uint8_t>(std::lround(v * 255.0f));
-}
-
-template <class T>
-void put(std::vector<std::byte>& out, size_t offset, T v) {
-  std::memcpy(out.data() + offset, &v, sizeof(T));
-}
-template <class T>
-T get(std::span<const std::byte> in, size_t offset) {
-  T v;
-  std::memcpy(&v, in.data() + offset, sizeof(T));
-  return v;
-}
 
 constexpr int kSquishFlags = squish::kDxt5 | squish::kColourIterativeClusterFit;
 
@@ -86,18 +70,18 @@ std::vector<std::byte> encodeRuntimeDecal(const RuntimeDecal& d) {
   const RuntimeDecalHeader& h = d.header;
   std::vector<std::byte> out(RuntimeDecalHeader::kHeaderBytes + d.blocks.size(), std::byte{0});
   std::memcpy(out.data(), RuntimeDecalHeader::kMagic, 8);
-  put<uint32_t>(out, 8, kDecalFormatVersion);
-  put<uint32_t>(out, 12, RuntimeDecalHeader::kHeaderBytes);
-  put<uint32_t>(out, 16, static_cast<uint32_t>(h.res.x));
-  put<uint32_t>(out, 20, static_cast<uint32_t>(h.res.y));
-  put<uint32_t>(out, 24, static_cast<uint32_t>(h.blocks.x));
-  put<uint32_t>(out, 28, static_cast<uint32_t>(h.blocks.y));
-  put<uint32_t>(out, 32, static_cast<uint32_t>(h.boundary));
-  put<uint32_t>(out, 36, kDecalLayers);
+  putLE<uint32_t>(out, 8, kDecalFormatVersion);
+  putLE<uint32_t>(out, 12, RuntimeDecalHeader::kHeaderBytes);
+  putLE<uint32_t>(out, 16, static_cast<uint32_t>(h.res.x));
+  putLE<uint32_t>(out, 20, static_cast<uint32_t>(h.res.y));
+  putLE<uint32_t>(out, 24, static_cast<uint32_t>(h.blocks.x));
+  putLE<uint32_t>(out, 28, static_cast<uint32_t>(h.blocks.y));
+  putLE<uint32_t>(out, 32, static_cast<uint32_t>(h.boundary));
+  putLE<uint32_t>(out, 36, kDecalLayers);
   const glm::vec3* vectors[4] = {&h.origin, &h.u, &h.v, &h.n};
   for (int k = 0; k < 4; ++k)
-    for (int c = 0; c < 3; ++c) put<float>(out, 40 + 12 * k + 4 * c, (*vectors[k])[c]);
-  put<uint64_t>(out, 88, d.blocks.size());
+    for (int c = 0; c < 3; ++c) putLE<float>(out, 40 + 12 * k + 4 * c, (*vectors[k])[c]);
+  putLE<uint64_t>(out, 88, d.blocks.size());
   std::memcpy(out.data() + RuntimeDecalHeader::kHeaderBytes, d.blocks.data(), d.blocks.size());
   return out;
 }
@@ -108,32 +92,32 @@ RuntimeDecal decodeRuntimeDecal(std::span<const std::byte> in, const std::string
   };
   if (in.size() < RuntimeDecalHeader::kHeaderBytes) throw bad("shorter than its header");
   if (std::memcmp(in.data(), RuntimeDecalHeader::kMagic, 8) != 0) throw bad("bad magic");
-  if (get<uint32_t>(in, 8) != static_cast<uint32_t>(kDecalFormatVersion))
-    throw bad("format version " + std::to_string(get<uint32_t>(in, 8)) + " is not supported");
-  if (get<uint32_t>(in, 12) != RuntimeDecalHeader::kHeaderBytes)
+  if (getLE<uint32_t>(in, 8) != static_cast<uint32_t>(kDecalFormatVersion))
+    throw bad("format version " + std::to_string(getLE<uint32_t>(in, 8)) + " is not supported");
+  if (getLE<uint32_t>(in, 12) != RuntimeDecalHeader::kHeaderBytes)
     throw bad("unexpected header size");
   RuntimeDecal d;
   RuntimeDecalHeader& h = d.header;
-  const uint32_t rx = get<uint32_t>(in, 16), ry = get<uint32_t>(in, 20);
+  const uint32_t rx = getLE<uint32_t>(in, 16), ry = getLE<uint32_t>(in, 20);
   if (rx < kMinDecalRes || rx > kMaxDecalRes || ry < kMinDecalRes || ry > kMaxDecalRes)
     throw bad("resolution out of range");
   h.res = {static_cast<int>(rx), static_cast<int>(ry)};
-  h.blocks = {static_cast<int>(get<uint32_t>(in, 24)), static_cast<int>(get<uint32_t>(in, 28))};
+  h.blocks = {static_cast<int>(getLE<uint32_t>(in, 24)), static_cast<int>(getLE<uint32_t>(in, 28))};
   if (h.blocks != (h.res + 3) / 4) throw bad("block counts do not match the resolution");
-  const uint32_t b = get<uint32_t>(in, 32);
+  const uint32_t b = getLE<uint32_t>(in, 32);
   if (b > 2) throw bad("unknown boundary mode");
   h.boundary = static_cast<Boundary>(b);
-  if (get<uint32_t>(in, 36) != static_cast<uint32_t>(kDecalLayers))
+  if (getLE<uint32_t>(in, 36) != static_cast<uint32_t>(kDecalLayers))
     throw bad("unexpected layer count");
   glm::vec3* vectors[4] = {&h.origin, &h.u, &h.v, &h.n};
   for (int k = 0; k < 4; ++k)
     for (int c = 0; c < 3; ++c) {
-      (*vectors[k])[c] = get<float>(in, 40 + 12 * k + 4 * c);
+      (*vectors[k])[c] = getLE<float>(in, 40 + 12 * k + 4 * c);
       if (!std::isfinite((*vectors[k])[c])) throw bad("the decal frame is not finite");
     }
   const glm::dvec3 u(h.u), v(h.v), n(h.n);
   if (!(std::abs(glm::dot(glm::cross(u, v), n)) > 0.0)) throw bad("the decal frame is degenerate");
-  const uint64_t bytes = get<uint64_t>(in, 88);
+  const uint64_t bytes = getLE<uint64_t>(in, 88);
   if (bytes != static_cast<uint64_t>(h.blocks.x) * h.blocks.y * RuntimeDecalHeader::kBlockBytes)
     throw bad("payload size does not match the resolution");
   if (in.size() != RuntimeDecalHeader::kHeaderBytes + bytes)

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "base/atomic_file.h"
+#include "base/binary_io.h"
 #include "base/error.h"
 
 namespace aof {
@@ -26,27 +27,6 @@ std::optional<Boundary> parseBoundary(std::string_view s) {
 }
 
 uint32_t runtimeRowPitch(int resX) { return (static_cast<uint32_t>(resX) * 4 + 15) / 16 * 16; }
-
-namespace {
-
-uint8_t unorm8(float v) {
-  if (!(v > 0.0f)) return 0;  // NaN and negatives
-  if (v >= 1.0f) return 255;
-  return static_cast<uint8_t>(std::lround(v * 255.0f));
-}
-
-template <class T>
-void put(std::vector<std::byte>& out, size_t offset, T v) {
-  std::memcpy(out.data() + offset, &v, sizeof(T));
-}
-template <class T>
-T get(std::span<const std::byte> in, size_t offset) {
-  T v;
-  std::memcpy(&v, in.data() + offset, sizeof(T));
-  return v;
-}
-
-}  // namespace
 
 RuntimeField toRuntime(const FieldVolume& f) {
   RuntimeField r;
@@ -74,19 +54,19 @@ std::vector<std::byte> encodeRuntimeField(const RuntimeField& f) {
   const RuntimeFieldHeader& h = f.header;
   std::vector<std::byte> out(RuntimeFieldHeader::kHeaderBytes + f.texels.size(), std::byte{0});
   std::memcpy(out.data(), RuntimeFieldHeader::kMagic, 8);
-  put<uint32_t>(out, 8, kFieldFormatVersion);
-  put<uint32_t>(out, 12, RuntimeFieldHeader::kHeaderBytes);
-  put<uint32_t>(out, 16, static_cast<uint32_t>(h.res.x));
-  put<uint32_t>(out, 20, static_cast<uint32_t>(h.res.y));
-  put<uint32_t>(out, 24, static_cast<uint32_t>(h.res.z));
-  put<uint32_t>(out, 28, h.rowPitch);
-  put<uint32_t>(out, 32, h.slicePitch);
-  put<uint32_t>(out, 36, h.cube);
-  put<uint32_t>(out, 40, static_cast<uint32_t>(h.boundary));
-  put<uint32_t>(out, 44, 0);
-  for (int c = 0; c < 3; ++c) put<float>(out, 48 + 4 * c, h.boxMin[c]);
-  for (int c = 0; c < 3; ++c) put<float>(out, 60 + 4 * c, h.boxMax[c]);
-  put<uint64_t>(out, 72, f.texels.size());
+  putLE<uint32_t>(out, 8, kFieldFormatVersion);
+  putLE<uint32_t>(out, 12, RuntimeFieldHeader::kHeaderBytes);
+  putLE<uint32_t>(out, 16, static_cast<uint32_t>(h.res.x));
+  putLE<uint32_t>(out, 20, static_cast<uint32_t>(h.res.y));
+  putLE<uint32_t>(out, 24, static_cast<uint32_t>(h.res.z));
+  putLE<uint32_t>(out, 28, h.rowPitch);
+  putLE<uint32_t>(out, 32, h.slicePitch);
+  putLE<uint32_t>(out, 36, h.cube);
+  putLE<uint32_t>(out, 40, static_cast<uint32_t>(h.boundary));
+  putLE<uint32_t>(out, 44, 0);
+  for (int c = 0; c < 3; ++c) putLE<float>(out, 48 + 4 * c, h.boxMin[c]);
+  for (int c = 0; c < 3; ++c) putLE<float>(out, 60 + 4 * c, h.boxMax[c]);
+  putLE<uint64_t>(out, 72, f.texels.size());
   std::memcpy(out.data() + RuntimeFieldHeader::kHeaderBytes, f.texels.data(), f.texels.size());
   return out;
 }
@@ -95,30 +75,30 @@ RuntimeField decodeRuntimeField(std::span<const std::byte> in, const std::string
   auto bad = [&](const std::string& what) { return Error(name + ": not a valid .aofield file: " + what); };
   if (in.size() < RuntimeFieldHeader::kHeaderBytes) throw bad("shorter than its header");
   if (std::memcmp(in.data(), RuntimeFieldHeader::kMagic, 8) != 0) throw bad("bad magic");
-  if (get<uint32_t>(in, 8) != static_cast<uint32_t>(kFieldFormatVersion))
-    throw bad("format version " + std::to_string(get<uint32_t>(in, 8)) + " is not supported");
-  if (get<uint32_t>(in, 12) != RuntimeFieldHeader::kHeaderBytes) throw bad("unexpected header size");
+  if (getLE<uint32_t>(in, 8) != static_cast<uint32_t>(kFieldFormatVersion))
+    throw bad("format version " + std::to_string(getLE<uint32_t>(in, 8)) + " is not supported");
+  if (getLE<uint32_t>(in, 12) != RuntimeFieldHeader::kHeaderBytes) throw bad("unexpected header size");
   RuntimeField f;
   RuntimeFieldHeader& h = f.header;
-  h.res = {static_cast<int>(get<uint32_t>(in, 16)), static_cast<int>(get<uint32_t>(in, 20)),
-           static_cast<int>(get<uint32_t>(in, 24))};
+  h.res = {static_cast<int>(getLE<uint32_t>(in, 16)), static_cast<int>(getLE<uint32_t>(in, 20)),
+           static_cast<int>(getLE<uint32_t>(in, 24))};
   for (int c = 0; c < 3; ++c)
     if (h.res[c] < 1 || h.res[c] > kMaxFieldRes) throw bad("resolution out of range");
-  h.rowPitch = get<uint32_t>(in, 28);
-  h.slicePitch = get<uint32_t>(in, 32);
+  h.rowPitch = getLE<uint32_t>(in, 28);
+  h.slicePitch = getLE<uint32_t>(in, 32);
   if (h.rowPitch != runtimeRowPitch(h.res.x) || h.slicePitch != h.rowPitch * static_cast<uint32_t>(h.res.y))
     throw bad("inconsistent row or slice pitch");
-  h.cube = get<uint32_t>(in, 36);
-  const uint32_t b = get<uint32_t>(in, 40);
+  h.cube = getLE<uint32_t>(in, 36);
+  const uint32_t b = getLE<uint32_t>(in, 40);
   if (b > 2) throw bad("unknown boundary mode");
   h.boundary = static_cast<Boundary>(b);
   for (int c = 0; c < 3; ++c) {
-    h.boxMin[c] = get<float>(in, 48 + 4 * c);
-    h.boxMax[c] = get<float>(in, 60 + 4 * c);
+    h.boxMin[c] = getLE<float>(in, 48 + 4 * c);
+    h.boxMax[c] = getLE<float>(in, 60 + 4 * c);
     if (!std::isfinite(h.boxMin[c]) || !std::isfinite(h.boxMax[c]) || !(h.boxMax[c] > h.boxMin[c]))
       throw bad("the box is empty or not finite");
   }
-  const uint64_t bytes = get<uint64_t>(in, 72);
+  const uint64_t bytes = getLE<uint64_t>(in, 72);
   if (bytes != static_cast<uint64_t>(h.slicePitch) * h.res.z) throw bad("payload size does not match the resolution");
   if (in.size() != RuntimeFieldHeader::kHeaderBytes + bytes) throw bad("file size does not match its header");
   f.texels.resize(bytes);
