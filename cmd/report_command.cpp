@@ -5,6 +5,7 @@
 #include "base/scene.h"
 #include "cmd/commands.h"
 #include "report/report.h"
+#include "spu_sim/spu_engine.h"
 
 namespace aof::cmd {
 
@@ -33,6 +34,9 @@ Action addReportCommand(CLI::App& app) {
     auto backend = gl::parseBackend(a->gl);
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
     o.backend = *backend;
+    // The spu engine at its defaults (6 SPUs, 64-pixel tiles): PS3 ms next to host ms.
+    o.engines.push_back({"spu", [](gl::Context&) -> std::unique_ptr<apply::Engine> { return spu::makeSpuEngine(); },
+                         [](const apply::Engine& e) { return static_cast<const spu::SpuEngine&>(e).stats().frameMs; }});
     const Scene scene = Scene::load(a->scene);
     report::writeReport(scene, o);
     std::printf("report written to %s (report.md, results.csv, error_vs_bake_time.png, error_vs_apply_time.png, "

@@ -55,6 +55,8 @@ struct Row {
   BakeConfig config;
   apply::ApplySettings settings;
   double bakeSeconds = 0, applyMs = 0, bytesPerField = 0;
+  double simulatedMs = std::nan("");  // engines that simulate a target (spu: PS3 ms)
+  double maxDiffFromReference = std::nan("");  // for engines other than the reference
   measure::ImageStats all, self, other;
 };
 
@@ -106,8 +108,8 @@ class Sweep {
     for (const BakeConfig& c : configs) sets_.push_back(bake(c));
 
     std::vector<EngineFactory> engines = {
-        {"reference", [](gl::Context&) { return apply::makeReferenceEngine(); }},
-        {"gl", [](gl::Context& c) { return apply::makeGlEngine(c); }}};
+        {"reference", [](gl::Context&) { return apply::makeReferenceEngine(); }, {}},
+        {"gl", [](gl::Context& c) { return apply::makeGlEngine(c); }, {}}};
     for (const EngineFactory& e : o_.engines) engines.push_back(e);
 
     for (const BakedSet& set : sets_) {
@@ -223,6 +225,12 @@ class Sweep {
     }
     std::sort(ms.begin(), ms.end());
     r.applyMs = ms[1];
+    if (e.simulatedMs) r.simulatedMs = e.simulatedMs(*engine);
+    if (e.name != "reference") {
+      auto reference = apply::makeReferenceEngine();
+      reference->prepare(v.gbuffer, fields, s);
+      r.maxDiffFromReference = measure::compare(ao, reference->run(), measure::CompareOptions{}).max;
+    }
     measure::CompareOptions c;
     c.occludedBelow = 0.999;
     r.all = measure::compare(ao, v.truth, c);
@@ -260,7 +268,7 @@ class Sweep {
   void writeCsv() {
     std::ostringstream out;
     out << "section,camera,engine,res_scale,cube,boundary,model,format,normal_offset,offset_scope,bake_s,apply_ms,"
-           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other\n";
+           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other,simulated_ms,max_diff_reference\n";
     for (const Row& r : rows_) {
       out << r.section << "," << r.camera << "," << r.engine << "," << r.config.resScale << "," << r.config.cube << ","
           << toString(r.config.boundary) << "," << apply::toString(r.settings.model) << ","
@@ -268,7 +276,8 @@ class Sweep {
           << apply::toString(r.settings.offsetScope) << "," << fmt(r.bakeSeconds, 3) << "," << fmt(r.applyMs, 3) << ","
           << fmt(r.bytesPerField, 0) << "," << fmt(r.all.mae, 5) << "," << fmt(r.all.rmse, 5) << ","
           << fmt(r.all.bias, 5) << "," << fmt(r.all.p99, 5) << "," << fmt(r.all.max, 5) << "," << r.all.count << ","
-          << fmt(r.self.mae, 5) << "," << fmt(r.other.mae, 5) << "\n";
+          << fmt(r.self.mae, 5) << "," << fmt(r.other.mae, 5) << "," << fmt(r.simulatedMs, 4) << ","
+          << fmt(r.maxDiffFromReference, 5) << "\n";
     }
     writeFileAtomically(o_.outDir / "results.csv", out.str());
   }
@@ -293,6 +302,21 @@ class Sweep {
            << " | " << fmt(r.bakeSeconds, 2) << " | " << fmt(r.applyMs, 2) << " | " << fmt(r.bytesPerField, 0) << " | "
            << fmt(r.all.mae) << " | " << fmt(r.all.rmse) << " | " << fmt(r.all.bias) << " | " << fmt(r.all.p99) << " | "
            << fmt(r.all.max) << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
+    bool anySimulated = false;
+    for (const Row& r : rows_) anySimulated |= std::isfinite(r.simulatedMs);
+    if (anySimulated) {
+      md << "\n## Simulated target time (spu: PS3 SPUs at 3.2 GHz, from the timing model)\n\n";
+      md << "Host ms is the median of 3 runs of the apply on this machine; max diff is the largest per-pixel "
+            "difference from the reference engine.\n\n";
+      md << "| camera | res scale | cube | model | engine | simulated ms | host ms | max diff from reference | MAE | "
+            "MAE self | MAE other |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+      for (const Row& r : rows_)
+        if (r.section == "sweep" && std::isfinite(r.simulatedMs))
+          md << "| " << r.camera << " | " << r.config.resScale << " | " << r.config.cube << " | "
+             << apply::toString(r.settings.model) << " | " << r.engine << " | " << fmt(r.simulatedMs, 3) << " | "
+             << fmt(r.applyMs, 2) << " | " << fmt(r.maxDiffFromReference, 5) << " | " << fmt(r.all.mae) << " | "
+             << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
+    }
     md << "\n## Normal offset (cap, RGBA8, reference, default bake)\n\n";
     md << "| camera | offset (voxels) | applied to | MAE self | MAE other | MAE all |\n|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)

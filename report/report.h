@@ -22,6 +22,9 @@ namespace aof::report {
 struct EngineFactory {
   std::string name;
   std::function<std::unique_ptr<apply::Engine>(gl::Context&)> make;
+  // For an engine that simulates a target machine: the simulated frame time in ms of its
+  // last run() (the spu engine's PS3 milliseconds); empty for engines timed only on the host.
+  std::function<double(const apply::Engine&)> simulatedMs;
 };
 
 struct ReportOptions {
