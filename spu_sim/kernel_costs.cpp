@@ -76,6 +76,16 @@ public:
         hitRecord_ = ls_.span<const std::byte>(cull).first(sizeof hit);
         missRecord_ = ls_.span<const std::byte>(cull).subspan(sizeof hit);
         frustum_ = {-0.5f, 0.5f, -0.5f, 0.5f, 2.5f, 3.5f};
+        blockBounds_ = ls_.span<std::byte>(ls_.allocate("block bounds", 16 * kIterations, 128));
+        frustumInputs_.bounds = ls_.span<const std::byte>(ls_.allocate("one block's bounds", 16, 16));
+        frustumInputs_.x0 = 16;
+        frustumInputs_.x1 = 31;
+        frustumInputs_.y0 = 8;
+        frustumInputs_.y1 = 15;
+        frustumInputs_.rayScaleX = view_.rayScaleX;
+        frustumInputs_.rayBiasX = view_.rayBiasX;
+        frustumInputs_.rayScaleY = view_.rayScaleY;
+        frustumInputs_.rayBiasY = view_.rayBiasY;
     }
 
     TileView view(std::uint32_t rows, std::uint32_t iterations, bool receivers = true) const {
@@ -91,6 +101,8 @@ public:
     LocalStore ls_;
     TileView view_;
     std::span<const std::byte> background_, record_, texture_, hitRecord_, missRecord_;
+    std::span<std::byte> blockBounds_;
+    BlockFrustumInputs frustumInputs_;
     TextureWindow window_;
     TileFrustum frustum_;
 };
@@ -133,9 +145,22 @@ KernelCosts KernelCosts::calibrate(Occlusion model, const SimdTimingTable& timin
         touchedVoxelsPass(m, t.view(rows, iterations), t.record_, t.range(rows, iterations), settings);
     });
     k.evaluate = fit(timing, [&](Counted& m, std::uint32_t rows, std::uint32_t iterations) {
-        evaluateFieldPass(m, t.view(rows, iterations), t.record_, t.texture_, t.window_, t.range(rows, iterations),
+        const PassRange range = t.range(rows, iterations);
+        evaluateFieldPass(m, t.view(rows, iterations), t.record_, t.texture_, t.window_, std::span(&range, 1),
                           settings);
     });
+    {
+        const PassRange two[2] = {t.range(1, 3), t.range(1, 3)};
+        const std::int64_t c2 = static_cast<std::int64_t>(cyclesOf(timing, [&](Counted& m) {
+            evaluateFieldPass(m, t.view(1, 3), t.record_, t.texture_, t.window_, std::span(two), settings);
+        }));
+        k.evaluateRange =
+            c2 - static_cast<std::int64_t>(k.evaluate.cycles(1, 3)) - k.evaluate.perRow - 3 * k.evaluate.perIteration;
+    }
+    k.blockBounds = fit(timing, [&](Counted& m, std::uint32_t blocks, std::uint32_t rowsInBlock) {
+        blockBoundsPass(m, t.view(rowsInBlock, 3), t.blockBounds_, 0, 1, 0, blocks);
+    });
+    k.blockFrustum = cyclesOf(timing, [&](Counted& m) { spu::blockFrustum(m.base(), t.frustumInputs_); });
     k.pack = fit(timing, [&](Counted& m, std::uint32_t rowGroups, std::uint32_t iterations) {
         packPass(m, t.view(rowGroups * kUnroll, iterations));  // kUnroll rows an iteration
     });

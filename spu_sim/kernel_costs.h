@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 
 #include "spu_sim/simd_timing.h"
 #include "spu_sim/tile_kernels.h"
@@ -27,15 +28,28 @@ struct KernelCosts {
     Occlusion model = Occlusion::Cap;
     LoopCost depthBounds;
     LoopCost touchedVoxels;
-    LoopCost evaluate;
-    LoopCost pack;  // rows counted in groups of kUnroll
-    LoopCost fill;  // likewise
+    LoopCost evaluate;  // over one range; each further range adds evaluateRange
+    std::int64_t evaluateRange = 0;
+    // Per culling block: blocks (of one block row) x rows in the block, as LoopCost's rows x
+    // iterations; each further block row adds nothing but its blocks.
+    LoopCost blockBounds;
+    std::uint64_t blockFrustum = 0;  // a block's frustum from its depth bounds
+    LoopCost pack;                   // rows counted in groups of kUnroll
+    LoopCost fill;                   // likewise
     // What the loops' closing branch and reductions cost more (or less) when the tile has no
     // receiver, or a streamed field's box holds none of its receivers.
     std::int64_t emptyTile = 0, untouchedField = 0;
     // Culling, per field: the screen-rectangle test (scalar), then the frustum test.
     std::uint64_t rectangleMiss = 0, rectangleHit = 0;
     std::uint64_t frustumMiss = 0, frustumHit = 0;
+
+    std::uint64_t evaluateCycles(std::span<const PassRange> ranges) const {
+        std::int64_t c = evaluate.fixed + static_cast<std::int64_t>(ranges.size() - 1) * evaluateRange;
+        for (const PassRange& r : ranges)
+            c += static_cast<std::int64_t>(r.rows()) *
+                 (evaluate.perRow + static_cast<std::int64_t>(r.iterations()) * evaluate.perIteration);
+        return c > 0 ? static_cast<std::uint64_t>(c) : 0;
+    }
 
     static KernelCosts calibrate(Occlusion model, const SimdTimingTable& timing = {});
 };

@@ -27,13 +27,31 @@ CountingMachine::f4 CountingMachine::estimateAndInterpolate(NativeMachine::f4 va
     return {value, schedule(InstructionClass::Interpolate, std::max(a.ready, estimate))};
 }
 
+CountingMachine::GatherLoads CountingMachine::gatherLoads(std::span<const std::byte> table, u4 byteOffsets) {
+    GatherLoads out{native_.gather4(table, byteOffsets.value), {}};
+    for (int j = 0; j < 4; ++j) out.ready[j] = schedule(InstructionClass::LoadStore, byteOffsets.ready);
+    return out;
+}
+
+CountingMachine::GatherPlaced CountingMachine::gatherPlace(const GatherLoads& loads) {
+    GatherPlaced out{loads.words, {}};
+    for (int j = 0; j < 4; ++j) out.ready[j] = schedule(InstructionClass::Shuffle, loads.ready[j]);
+    return out;
+}
+
+CountingMachine::u4 CountingMachine::gatherMerge(const GatherPlaced& p) {
+    const std::uint64_t low = schedule(InstructionClass::FixedPoint, std::max(p.ready[0], p.ready[1]));
+    const std::uint64_t high = schedule(InstructionClass::FixedPoint, std::max(p.ready[2], p.ready[3]));
+    return {p.words, schedule(InstructionClass::FixedPoint, std::max(low, high))};
+}
+
 CountingMachine::u4 CountingMachine::gather4(std::span<const std::byte> table, u4 byteOffsets) {
     const NativeMachine::u4 words = native_.gather4(table, byteOffsets.value);
-    std::array<std::uint64_t, 4> placed;
-    for (int j = 0; j < 4; ++j) {
-        const std::uint64_t quadword = schedule(InstructionClass::LoadStore, byteOffsets.ready);
-        placed[j] = schedule(InstructionClass::Shuffle, quadword);
-    }
+    // The loads first, then the shuffles, as the sequence is written by hand: a shuffle right
+    // after its own load would wait out the load's latency four times.
+    std::array<std::uint64_t, 4> quadword, placed;
+    for (int j = 0; j < 4; ++j) quadword[j] = schedule(InstructionClass::LoadStore, byteOffsets.ready);
+    for (int j = 0; j < 4; ++j) placed[j] = schedule(InstructionClass::Shuffle, quadword[j]);
     const std::uint64_t low = schedule(InstructionClass::FixedPoint, std::max(placed[0], placed[1]));
     const std::uint64_t high = schedule(InstructionClass::FixedPoint, std::max(placed[2], placed[3]));
     return {words, schedule(InstructionClass::FixedPoint, std::max(low, high))};
@@ -49,7 +67,9 @@ void CountingMachine::branch(bool hinted, bool taken) {
     }
 }
 
-void CountingMachine::scalarOp(Pipe pipe, std::uint32_t latency) { schedule(InstructionTiming{pipe, latency}, 0); }
+void CountingMachine::scalarOp(Pipe pipe, std::uint32_t latency) {
+    schedule(InstructionTiming{pipe, latency}, 0);
+}
 
 void CountingMachine::drainPipeline() {
     if (lastReady_ > nextCycle_) {

@@ -65,6 +65,19 @@ public:
     }
     f4 re(f4 a) { return estimateAndInterpolate(native_.re(a.value), a); }
     f4 rsqrte(f4 a) { return estimateAndInterpolate(native_.rsqrte(a.value), a); }
+    // The same two instructions in two steps (frest/frsqest, then fi), so that an unrolled
+    // loop can issue every copy's estimate before the interpolations (Unrolled::re, rsqrte).
+    struct Estimate {
+        NativeMachine::f4 value;
+        std::uint64_t operandReady, estimateReady;
+    };
+    Estimate reEstimate(f4 a) { return {native_.re(a.value), a.ready, schedule(InstructionClass::Estimate, a.ready)}; }
+    Estimate rsqrteEstimate(f4 a) {
+        return {native_.rsqrte(a.value), a.ready, schedule(InstructionClass::Estimate, a.ready)};
+    }
+    f4 interpolate(const Estimate& e) {
+        return {e.value, schedule(InstructionClass::Interpolate, std::max(e.operandReady, e.estimateReady))};
+    }
 
     // ---- integer arithmetic -------------------------------------------------------------
     u4 add(u4 a, u4 b) { return op(InstructionClass::FixedPoint, native_.add(a.value, b.value), a, b); }
@@ -209,6 +222,19 @@ public:
 
     // 4 quadword loads, 4 shuffles moving each word into its lane, 3 selects merging them.
     u4 gather4(std::span<const std::byte> table, u4 byteOffsets);
+    // The same instructions in three steps, so that an unrolled loop can issue the loads of
+    // all its copies before their shuffles, and those before the selects (Unrolled::gather4).
+    struct GatherLoads {
+        NativeMachine::u4 words;
+        std::array<std::uint64_t, 4> ready;  // of the 4 quadwords
+    };
+    struct GatherPlaced {
+        NativeMachine::u4 words;
+        std::array<std::uint64_t, 4> ready;  // of the 4 words in their lanes
+    };
+    GatherLoads gatherLoads(std::span<const std::byte> table, u4 byteOffsets);  // 4 lqx
+    GatherPlaced gatherPlace(const GatherLoads& loads);                         // 4 shufb
+    u4 gatherMerge(const GatherPlaced& placed);                                 // 3 selb
     template <class T, std::size_t E>
     u4 gather4(std::span<T, E> table, u4 byteOffsets) {
         return gather4(std::span<const std::byte>(std::as_bytes(table)), byteOffsets);

@@ -268,6 +268,17 @@ public:
     u4 gather4(std::span<T, E> table, u4 byteOffsets) const {
         return gather4(std::span<const std::byte>(std::as_bytes(table)), byteOffsets);
     }
+    // re and rsqrte in the CountingMachine's two steps; natively the first does it all.
+    using Estimate = f4;
+    f4 reEstimate(f4 a) const { return re(a); }
+    f4 rsqrteEstimate(f4 a) const { return rsqrte(a); }
+    f4 interpolate(f4 e) const { return e; }
+    // gather4 in the CountingMachine's three steps; natively the first does it all.
+    using GatherLoads = u4;
+    using GatherPlaced = u4;
+    u4 gatherLoads(std::span<const std::byte> table, u4 byteOffsets) const { return gather4(table, byteOffsets); }
+    u4 gatherPlace(u4 loads) const { return loads; }
+    u4 gatherMerge(u4 placed) const { return placed; }
 
     // ---- control code and counts: no cost on the native path -------------------------------
     void branch(bool /*hinted*/, bool /*taken*/ = true) const {}

@@ -33,6 +33,13 @@ struct SpuEngineOptions {
     // 60% of the G-buffer traffic of the tiles without fields and makes the others wait once.
     bool prefetchNormals = true;
     std::uint32_t hostThreads = 0;  // 0: min(spus, host cores)
+    // The SPUs take the jobs in the order of the PPU's estimate (the pixels of the tile that the
+    // fields' screen rectangles cover): a heaviest job per SPU, the jobs no field reaches, then
+    // the rest heaviest first (spu_engine.cpp, jobOrder); false: tile order.
+    bool orderJobs = true;
+    // A job whose tile no field's screen rectangle reaches fetches nothing and writes 255s (the
+    // PPU bins the rectangles into the job list); false: every job fetches and culls.
+    bool binTiles = true;
 };
 
 // Throws std::invalid_argument naming the option (as its command-line flag) that is wrong.
@@ -49,9 +56,17 @@ public:
     AoImage run() override;
 
     const SpuEngineOptions& options() const { return options_; }
-    // Of the last run.
-    const SpuFrameStats& stats() const { return stats_; }
-    const Timeline& timeline() const { return timeline_; }
+    // Of the last run (jobs in tile order; the timeline's jobs are in the order taken).
+    // The timeline and the statistics come from replaying the last run's traces on the
+    // simulated SPUs, done once when first asked for (not part of the host apply's time).
+    const SpuFrameStats& stats() const {
+        replay();
+        return stats_;
+    }
+    const Timeline& timeline() const {
+        replay();
+        return timeline_;
+    }
     const std::vector<JobTrace>& traces() const { return traces_; }
     // Of the last prepare.
     const FrameMemory& frame() const { return *frame_; }
@@ -62,9 +77,16 @@ private:
     std::size_t fieldsLoaded_ = 0;
     std::unique_ptr<FrameMemory> frame_;
     std::optional<KernelCosts> costs_;
+    std::vector<std::uint64_t> estimates_;
+    std::vector<float> valid_;  // per pixel: 1 where the reference's receiverAt holds  // per job,
+                                // the PPU's estimate (pixel-field rectangles)
+    void replay() const;
+
     std::vector<JobTrace> traces_;
-    Timeline timeline_;
-    SpuFrameStats stats_;
+    std::vector<TileJobSummary> summaries_;
+    mutable bool replayed_ = false;
+    mutable Timeline timeline_;
+    mutable SpuFrameStats stats_;
 };
 
 std::unique_ptr<SpuEngine> makeSpuEngine(const SpuEngineOptions& options = {});

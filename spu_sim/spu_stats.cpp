@@ -30,6 +30,9 @@ SpuFrameStats frameStats(const std::vector<JobTrace>& traces, const std::vector<
         job.computeCycles = timing.computeCycles;
         job.dmaWaitCycles = timing.dmaWaitCycles;
         job.queueStallCycles = timing.queueStallCycles;
+        for (const TraceOp& op : trace.ops)
+            if (const auto* c = std::get_if<ComputeOp>(&op.op); c && c->label.ends_with(": evaluate"))
+                job.evaluateCycles += static_cast<double>(c->cycles);
         job.start = timing.start;
         job.end = timing.end;
         s.jobs.push_back(std::move(job));
@@ -52,6 +55,8 @@ SpuFrameStats::Totals SpuFrameStats::totals() const {
         t.dmaListElements += j.dmaListElements;
         t.computeCycles += j.computeCycles;
         t.dmaWaitCycles += j.dmaWaitCycles;
+        t.evaluateCycles += j.evaluateCycles;
+        t.pixelFieldsEvaluated += j.tile.pixelFieldsEvaluated;
         t.lsHighWater = std::max(t.lsHighWater, j.lsHighWater);
     }
     return t;
@@ -77,6 +82,8 @@ nlohmann::json toJson(const SpuFrameStats& s) {
                         {"dma_commands", j.dmaCommands},
                         {"dma_list_elements", j.dmaListElements},
                         {"compute_cycles", j.computeCycles},
+                        {"evaluate_cycles", j.evaluateCycles},
+                        {"pixel_fields_evaluated", j.tile.pixelFieldsEvaluated},
                         {"dma_wait_cycles", j.dmaWaitCycles},
                         {"queue_stall_cycles", j.queueStallCycles},
                         {"start_cycle", j.start},
@@ -120,6 +127,8 @@ nlohmann::json toJson(const SpuFrameStats& s) {
               {"dma_list_elements", t.dmaListElements},
               {"compute_cycles", t.computeCycles},
               {"dma_wait_cycles", t.dmaWaitCycles},
+              {"evaluate_cycles", t.evaluateCycles},
+              {"pixel_fields_evaluated", t.pixelFieldsEvaluated},
               {"ls_high_water_bytes", t.lsHighWater}}},
             {"per_spu", spus},
             {"jobs", jobs}};

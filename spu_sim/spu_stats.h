@@ -21,6 +21,7 @@ struct SpuJobStats {
     std::uint64_t dmaBytesIn = 0, dmaBytesOut = 0;
     std::uint32_t dmaCommands = 0, dmaListElements = 0;
     double computeCycles = 0, dmaWaitCycles = 0, queueStallCycles = 0;
+    double evaluateCycles = 0;  // of the compute, in the evaluate passes
     double start = 0, end = 0;  // of the job's body, in cycles from the frame's start
 };
 
@@ -41,6 +42,8 @@ struct SpuFrameStats {
         std::uint64_t dmaBytesIn = 0, dmaBytesOut = 0, textureBytes = 0;
         std::uint32_t dmaCommands = 0, dmaListElements = 0;
         double computeCycles = 0, dmaWaitCycles = 0;
+        double evaluateCycles = 0;
+        std::uint64_t pixelFieldsEvaluated = 0;
         std::uint32_t lsHighWater = 0;  // the largest of the jobs'
     };
     Totals totals() const;

@@ -6,19 +6,28 @@
 #include <type_traits>
 
 #include "spu_sim/compute_segment.h"
+#include "spu_sim/decal_pass.h"
 
 namespace aof::spu {
 namespace {
 
 constexpr std::uint32_t kTagInputs = 0;
 constexpr std::uint32_t kTagFieldInputs = 1;  // normals, classes, records
-constexpr std::uint32_t kTagTexture = 2;  // and 3: the two texture slots
+constexpr std::uint32_t kTagTexture = 2;      // and 3: the two texture slots
 constexpr std::uint32_t kTagOutput = 4;
 
-std::uint32_t roundUp(std::uint32_t v, std::uint32_t a) { return (v + a - 1) / a * a; }
-std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) { return (v + d - 1) / d; }
-Ea highWord(Ea ea) { return ea & 0xFFFF'FFFF'0000'0000ull; }
-std::uint32_t lowWord(Ea ea) { return static_cast<std::uint32_t>(ea); }
+std::uint32_t roundUp(std::uint32_t v, std::uint32_t a) {
+    return (v + a - 1) / a * a;
+}
+std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) {
+    return (v + d - 1) / d;
+}
+Ea highWord(Ea ea) {
+    return ea & 0xFFFF'FFFF'0000'0000ull;
+}
+std::uint32_t lowWord(Ea ea) {
+    return static_cast<std::uint32_t>(ea);
+}
 
 // How a tile's rows sit in the local store (tile_kernels.h, TileView).
 struct TileGeometry {
@@ -111,8 +120,10 @@ TileFrustum tileFrustum(const FrameLayout& f, const TileGeometry& g, const Depth
 
 // The rows and iterations of the tile inside a field's screen rectangle; empty when none.
 PassRange passRange(const FieldCullRecord& r, const TileGeometry& g) {
-    const std::int64_t x0 = std::max<std::int64_t>(r.screenX0, g.x0), x1 = std::min<std::int64_t>(r.screenX1, g.x0 + g.width);
-    const std::int64_t y0 = std::max<std::int64_t>(r.screenY0, g.y0), y1 = std::min<std::int64_t>(r.screenY1, g.y0 + g.height);
+    const std::int64_t x0 = std::max<std::int64_t>(r.screenX0, g.x0),
+                       x1 = std::min<std::int64_t>(r.screenX1, g.x0 + g.width);
+    const std::int64_t y0 = std::max<std::int64_t>(r.screenY0, g.y0),
+                       y1 = std::min<std::int64_t>(r.screenY1, g.y0 + g.height);
     PassRange range;
     if (x0 >= x1 || y0 >= y1) return range;
     range.rowBegin = static_cast<std::uint32_t>(y0 - g.y0);
@@ -125,6 +136,7 @@ PassRange passRange(const FieldCullRecord& r, const TileGeometry& g) {
 struct Survivor {
     std::uint32_t entry;  // in the table
     PassRange range;
+    std::vector<PassRange> blocks;  // the culling blocks of range its box may touch, in runs
     Ea textureEa;
     std::uint32_t textureBytes;
 };
@@ -137,6 +149,31 @@ struct Piece {
 
 std::string fieldName(std::span<const std::string> names, std::uint32_t entry) {
     return entry < names.size() ? names[entry] : "field " + std::to_string(entry);
+}
+
+// The AO bytes out, left in flight: the next tile does not wait for them.
+void putAoBytes(Mfc& mfc, const FrameLayout& frame, const TileGeometry& g, const LsBuffer& aoBytes) {
+    LocalStore& ls = mfc.localStore();
+    const Ea aoRow0 = frame.aoEa + Ea{g.y0} * frame.aoPitch + g.x0;
+    if (g.aoLead == 0 && g.width % 16 == 0) {
+        const LsBuffer aoList = ls.allocate("AO DMA list", g.height * sizeof(DmaListElement), 16);
+        std::vector<DmaListElement> list;
+        for (std::uint32_t r = 0; r < g.height; ++r) list.push_back({g.width, lowWord(aoRow0 + Ea{r} * frame.aoPitch)});
+        mfc.putl(aoBytes, 0, highWord(aoRow0), placeList(ls, aoList, 0, list), kTagOutput, "AO bytes");
+    } else {
+        // A row that is not whole quadwords cannot follow the previous one in a single list
+        // (LS and EA must agree mod 16 element by element): one list per row.
+        std::vector<DmaListElement> row;
+        appendAlignedPieces(row, aoRow0, g.width);
+        const std::uint32_t perRow = static_cast<std::uint32_t>(row.size());
+        const LsBuffer aoList = ls.allocate("AO DMA lists", g.height * perRow * sizeof(DmaListElement), 16);
+        for (std::uint32_t r = 0; r < g.height; ++r) {
+            row.clear();
+            appendAlignedPieces(row, aoRow0 + Ea{r} * frame.aoPitch, g.width);
+            mfc.putl(aoBytes, r * g.aoStride + g.aoLead, highWord(aoRow0), placeList(ls, aoList, r * perRow, row),
+                     kTagOutput, "AO bytes row " + std::to_string(r));
+        }
+    }
 }
 
 }  // namespace
@@ -243,6 +280,25 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     summary.width = g.width;
     summary.height = g.height;
 
+    // ---- no field's screen rectangle reaches the tile (the PPU's binning, one flag in the job's
+    // parameters): nothing to fetch, cull or evaluate, and every AO byte is 255.
+    if (!frame.tileCandidates.empty() && !frame.tileCandidates[job] && !frame.decals.reaches(job)) {
+        summary.noCandidates = true;
+        const LsBuffer aoBytes = ls.allocate("AO bytes", (g.height + g.spareRows) * g.aoStride, 128);
+        ls.allocate("AO bytes (previous tile, in flight)", g.height * g.aoStride, 128);
+        TileView view;
+        view.ao = ls.span<std::byte>(aoBytes);
+        view.rows = g.height;
+        view.aoStride = g.aoStride;
+        view.aoQuadwords = g.aoQuadwords;
+        segment(
+            "fill AO bytes", [&] { fillPass(m, view); },
+            [&](const KernelCosts& k) { return k.fill.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords); });
+        putAoBytes(mfc, frame, g, aoBytes);
+        summary.lsHighWater = ls.used();
+        return summary;
+    }
+
     // ---- local store: the prefetchable inputs for this tile and the next (arriving meanwhile) --
     const bool prefetchNormals = frame.prefetchNormals;
     const std::uint32_t inputBytes = g.height * g.inputStride;
@@ -322,10 +378,11 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     view.rayBiasY = frame.rayBiasY;
 
     DepthBounds bounds;
-    segment("depth bounds", [&] { bounds = depthBoundsPass(m, view); },
-            [&](const KernelCosts& k) {
-                return k.depthBounds.cycles(g.height, g.iterations) + (bounds.any ? 0 : k.emptyTile);
-            });
+    segment(
+        "depth bounds", [&] { bounds = depthBoundsPass(m, view); },
+        [&](const KernelCosts& k) {
+            return k.depthBounds.cycles(g.height, g.iterations) + (bounds.any ? 0 : k.emptyTile);
+        });
     summary.empty = !bounds.any;
 
     // ---- cull: the screen rectangle, then the tile's frustum and depth range ----------------
@@ -353,7 +410,7 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
                         ++frustumMisses;
                         continue;
                     }
-                    survivors.push_back({e, range, table[e].textureEa, table[e].textureBytes});
+                    survivors.push_back({e, range, {}, table[e].textureEa, table[e].textureBytes});
                 }
             },
             [&](const KernelCosts& k) {
@@ -363,6 +420,85 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
             });
     }
     summary.fieldsSurvived = static_cast<std::uint32_t>(survivors.size());
+
+    // ---- cull the survivors again per block (kBlockRows rows by one iteration), against the
+    // block's frustum and depth bounds: a field is evaluated only over the blocks it may touch.
+    if (!survivors.empty()) {
+        PassRange all = survivors[0].range;
+        for (const Survivor& s : survivors) {
+            all.rowBegin = std::min(all.rowBegin, s.range.rowBegin);
+            all.rowEnd = std::max(all.rowEnd, s.range.rowEnd);
+            all.iterationBegin = std::min(all.iterationBegin, s.range.iterationBegin);
+            all.iterationEnd = std::max(all.iterationEnd, s.range.iterationEnd);
+        }
+        const std::uint32_t br0 = all.rowBegin / kBlockRows, br1 = ceilDiv(all.rowEnd, kBlockRows);
+        const LsBuffer blockBounds =
+            ls.allocate("block depth bounds", ceilDiv(g.height, kBlockRows) * g.iterations * 16, 16);
+        const std::span<std::byte> boundsBytes = ls.span<std::byte>(blockBounds);
+        auto rowsOf = [&](std::uint32_t br) { return std::min(g.height, (br + 1) * kBlockRows) - br * kBlockRows; };
+        segment(
+            "block depth bounds",
+            [&] { blockBoundsPass(m, view, boundsBytes, br0, br1, all.iterationBegin, all.iterationEnd); },
+            [&](const KernelCosts& k) {
+                std::uint64_t c = 0;
+                for (std::uint32_t br = br0; br < br1; ++br)
+                    c += k.blockBounds.cycles(all.iterations(), rowsOf(br)) - (br > br0 ? k.blockBounds.fixed : 0);
+                return c;
+            });
+        const std::span<const float> boundsFloats = ls.span<const float>(blockBounds);
+        const std::span<const std::byte> tableBytes = ls.span<const std::byte>(cullTable);
+        std::uint64_t emptyBlocks = 0, misses = 0, hits = 0;
+        segment(
+            "cull " + std::to_string(survivors.size()) + " fields per block",
+            [&] {
+                for (Survivor& s : survivors) {
+                    for (std::uint32_t br = s.range.rowBegin / kBlockRows; br * kBlockRows < s.range.rowEnd; ++br) {
+                        const std::uint32_t rowBegin = std::max(s.range.rowBegin, br * kBlockRows);
+                        const std::uint32_t rowEnd = std::min(s.range.rowEnd, (br + 1) * kBlockRows);
+                        for (std::uint32_t i = s.range.iterationBegin; i < s.range.iterationEnd; ++i) {
+                            const std::size_t at = 4 * (std::size_t{br} * g.iterations + i);
+                            for (int op = 0; op < 4; ++op) machine.scalarOp(Pipe::Even, 2);
+                            const bool empty = !(boundsFloats[at] < kNotReceiverDepth);
+                            machine.branch(false, empty);
+                            if (empty) {
+                                ++emptyBlocks;
+                                continue;
+                            }
+                            BlockFrustumInputs in;
+                            in.bounds = ls.span<const std::byte>(blockBounds).subspan(4 * at, 16);
+                            in.x0 = static_cast<float>(g.x0 + i * kIterationPixels);
+                            in.x1 = static_cast<float>(g.x0 + std::min(g.width, (i + 1) * kIterationPixels) - 1);
+                            in.y0 = static_cast<float>(g.y0 + br * kBlockRows);
+                            in.y1 = static_cast<float>(g.y0 + br * kBlockRows + rowsOf(br) - 1);
+                            in.rayScaleX = frame.rayScaleX;
+                            in.rayBiasX = frame.rayBiasX;
+                            in.rayScaleY = frame.rayScaleY;
+                            in.rayBiasY = frame.rayBiasY;
+                            const TileFrustum f = blockFrustum(machine, in);
+                            if (fieldMissesTile(
+                                    m, tableBytes.subspan(s.entry * sizeof(FieldCullRecord), sizeof(FieldCullRecord)),
+                                    f)) {
+                                ++misses;
+                                continue;
+                            }
+                            ++hits;
+                            if (!s.blocks.empty() && s.blocks.back().rowBegin == rowBegin &&
+                                s.blocks.back().iterationEnd == i)
+                                ++s.blocks.back().iterationEnd;
+                            else
+                                s.blocks.push_back({rowBegin, rowEnd, i, i + 1});
+                        }
+                    }
+                }
+            },
+            [&](const KernelCosts& k) {
+                return emptyBlocks * k.rectangleMiss + (misses + hits) * (k.rectangleHit + k.blockFrustum) +
+                       misses * k.frustumMiss + hits * k.frustumHit;
+            });
+        summary.blocksTested = static_cast<std::uint32_t>(emptyBlocks + misses + hits);
+        summary.blocksCulled = static_cast<std::uint32_t>(emptyBlocks + misses);
+        std::erase_if(survivors, [](const Survivor& s) { return s.blocks.empty(); });
+    }
 
     // ---- a field survives: the survivors' records (and the normals and classes when they are
     // fetched on demand: a tile with a field then waits for them once, a tile without one
@@ -375,7 +511,8 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         }
         const std::uint32_t rowElements = prefetchNormals ? 0 : 2 * g.height;
         const LsBuffer records = ls.allocate("field records", n * sizeof(FieldEvalRecord), 128);
-        const LsBuffer fieldLists = ls.allocate("field input DMA lists", (rowElements + n) * sizeof(DmaListElement), 16);
+        const LsBuffer fieldLists =
+            ls.allocate("field input DMA lists", (rowElements + n) * sizeof(DmaListElement), 16);
         std::vector<DmaListElement> list;
         if (!prefetchNormals) appendNormalAndClassRows(list);
         for (const Survivor& s : survivors)
@@ -452,47 +589,53 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
             for (std::size_t i = 0; i < pieces.size(); ++i) {
                 const Piece& p = pieces[i];
                 mfc.waitTags(1u << (kTagTexture + i % 2));
-                const std::span<const std::byte> texture = ls.span<const std::byte>(slots[i % 2]).first(p.window.bytes());
-                const PassRange& range = survivors[p.survivor].range;
+                const std::span<const std::byte> texture =
+                    ls.span<const std::byte>(slots[i % 2]).first(p.window.bytes());
+                const std::vector<PassRange>& blocks = survivors[p.survivor].blocks;
                 segment(
                     label(p) + ": evaluate",
-                    [&] { evaluateFieldPass(m, view, recordOf(p.survivor), texture, p.window, range, frame.settings); },
-                    [&](const KernelCosts& k) { return k.evaluate.cycles(range.rows(), range.iterations()); });
+                    [&] {
+                        evaluateFieldPass(m, view, recordOf(p.survivor), texture, p.window, blocks, frame.settings);
+                    },
+                    [&](const KernelCosts& k) { return k.evaluateCycles(blocks); });
+                for (const PassRange& b : blocks)
+                    summary.pixelFieldsEvaluated += std::uint64_t{b.rows()} * b.iterations() * kIterationPixels;
                 if (i + 2 < pieces.size()) issue(i + 2);
             }
             summary.texturePieces = static_cast<std::uint32_t>(pieces.size());
         }
     }
 
-    if (summary.texturePieces > 0) {
-        segment("pack AO bytes", [&] { packPass(m, view); },
-                [&](const KernelCosts& k) { return k.pack.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords); });
+    // ---- AO decals (decal_pass.h), multiplied into the AO product after the fields.
+    const DecalPassSummary decals = runDecalPass(
+        mfc, frame, {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)}, view, [&] {
+            if (!prefetchNormals) {  // no field survived: they are not here yet
+                normals = ls.allocate("normals", inputBytes, 128);
+                classes = ls.allocate("receiver classes", classBytes, 128);
+                const LsBuffer rowLists =
+                    ls.allocate("decal normal DMA lists", 2 * g.height * sizeof(DmaListElement), 16);
+                std::vector<DmaListElement> list;
+                appendNormalAndClassRows(list);
+                getNormalsAndClasses(placeList(ls, rowLists, 0, list), kTagFieldInputs);
+                mfc.waitTags(1u << kTagFieldInputs);
+            }
+            view.normal = ls.span<const std::byte>(normals);
+            view.ids = ls.span<const std::byte>(classes);
+        });
+    summary.decalsSurvived = decals.decalsSurvived;
+    summary.decalBlockBytes = decals.blockBytes;
+
+    if (summary.texturePieces > 0 || decals.decalsApplied > 0) {
+        segment(
+            "pack AO bytes", [&] { packPass(m, view); },
+            [&](const KernelCosts& k) { return k.pack.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords); });
     } else {
-        segment("fill AO bytes", [&] { fillPass(m, view); },
-                [&](const KernelCosts& k) { return k.fill.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords); });
+        segment(
+            "fill AO bytes", [&] { fillPass(m, view); },
+            [&](const KernelCosts& k) { return k.fill.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords); });
     }
 
-    // ---- AO bytes out, left in flight: the next tile does not wait for them ------------------
-    const Ea aoRow0 = frame.aoEa + Ea{g.y0} * frame.aoPitch + g.x0;
-    if (g.aoLead == 0 && g.width % 16 == 0) {
-        const LsBuffer aoList = ls.allocate("AO DMA list", g.height * sizeof(DmaListElement), 16);
-        std::vector<DmaListElement> list;
-        for (std::uint32_t r = 0; r < g.height; ++r) list.push_back({g.width, lowWord(aoRow0 + Ea{r} * frame.aoPitch)});
-        mfc.putl(aoBytes, 0, highWord(aoRow0), placeList(ls, aoList, 0, list), kTagOutput, "AO bytes");
-    } else {
-        // A row that is not whole quadwords cannot follow the previous one in a single list
-        // (LS and EA must agree mod 16 element by element): one list per row.
-        std::vector<DmaListElement> row;
-        appendAlignedPieces(row, aoRow0, g.width);
-        const std::uint32_t perRow = static_cast<std::uint32_t>(row.size());
-        const LsBuffer aoList = ls.allocate("AO DMA lists", g.height * perRow * sizeof(DmaListElement), 16);
-        for (std::uint32_t r = 0; r < g.height; ++r) {
-            row.clear();
-            appendAlignedPieces(row, aoRow0 + Ea{r} * frame.aoPitch, g.width);
-            mfc.putl(aoBytes, r * g.aoStride + g.aoLead, highWord(aoRow0), placeList(ls, aoList, r * perRow, row),
-                     kTagOutput, "AO bytes row " + std::to_string(r));
-        }
-    }
+    putAoBytes(mfc, frame, g, aoBytes);
     summary.lsHighWater = ls.used();
     return summary;
 }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "spu_sim/decal_table.h"
 #include "spu_sim/dma.h"
 #include "spu_sim/kernel_costs.h"
 #include "spu_sim/simd.h"
@@ -30,6 +31,10 @@ struct FrameLayout {
     // Normals and classes arrive with the depth, double-buffered (true), or only for a tile
     // where a field survives culling (false).
     bool prefetchNormals = true;
+    // Per job: 1 where some field's screen rectangle overlaps the tile, as the PPU bins them
+    // when it builds the job list; a job without one fetches nothing. Empty: every job culls.
+    std::vector<std::uint8_t> tileCandidates;
+    DecalLayout decals;  // the decal table (decal_table.h); tileCandidates leaves out its tiles
 
     std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
     std::uint32_t tilesY() const { return (height + tile - 1) / tile; }
@@ -39,13 +44,19 @@ struct FrameLayout {
 // What a job did, beyond its trace.
 struct TileJobSummary {
     std::uint32_t x0 = 0, y0 = 0, width = 0, height = 0;
-    bool empty = false;               // no receiver: nothing culled, fetched or evaluated
-    std::uint32_t fieldsTested = 0;   // table entries culled against the tile
+    bool empty = false;              // no receiver: nothing culled, fetched or evaluated
+    bool noCandidates = false;       // no field's screen rectangle reaches it: nothing fetched
+    std::uint32_t fieldsTested = 0;  // table entries culled against the tile
     std::uint32_t fieldsSurvived = 0;
     std::uint32_t fieldsStreamed = 0;  // too large for the texture budget: fetched in windows
     std::uint32_t texturePieces = 0;   // whole textures and windows fetched and evaluated
     std::uint64_t textureBytes = 0;
-    std::uint32_t lsHighWater = 0;  // reserve included
+    std::uint64_t pixelFieldsEvaluated = 0;
+    std::uint32_t blocksTested = 0, blocksCulled = 0;  // field x culling-block tests  // lanes the
+                                                       // evaluate passes ran, over all pieces
+    std::uint32_t decalsSurvived = 0;   // decals culled in and evaluated (decal_pass.h)
+    std::uint64_t decalBlockBytes = 0;  // DXT5 decal blocks fetched
+    std::uint32_t lsHighWater = 0;                     // reserve included
 };
 
 // Runs job `job` (tiles in row-major order) on `machine`. With the CountingMachine every

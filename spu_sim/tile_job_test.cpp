@@ -84,7 +84,7 @@ void expectWindowsCoverOnce(const FieldEvalRecord& f, const TouchedVoxels& t, st
 }
 
 TEST(TileJob, TextureWindowsCoverTheTouchedVoxelsOnce) {
-    const FieldEvalRecord f = fieldOf(64, 64, 64);  // 1 MiB
+    const FieldEvalRecord f = fieldOf(64, 64, 64);                // 1 MiB
     expectWindowsCoverOnce(f, {true, 3, 60, 5, 50}, 100 * 1024);  // whole rows, slabs of slices
     expectWindowsCoverOnce(f, {true, 0, 63, 0, 63}, 48 * 1024);
     expectWindowsCoverOnce(f, {true, 0, 63, 0, 63}, 4096);  // two slices of a few rows
@@ -121,9 +121,9 @@ TEST(KernelCycles, ReciprocalSqrtWithOneNewtonStepTakes29Cycles) {
     EXPECT_NEAR(CountingMachine::lanes(y)[0], 1.0f / std::sqrt(2.0f), 1e-6f);
 }
 
-// Two copies interleaved (Unrolled<_, 2>): the second estimate pairs with the first fi
-// (cycle 4, ready 8), its fi issues at 8 (ready 15); then fm 9, 10; fm 15, 16; fnms 21, 22;
-// fma 27, 28 (ready 33, 34). 34 cycles for both, where one after the other take 58.
+// Two copies interleaved (Unrolled<_, 2>): both estimates first (frsqest 0 and 1, odd, ready
+// 4 and 5), then their fi at 4 and 5 (ready 11, 12); fm 6, 7 (ready 12, 13); fm 12, 13; fnms
+// 18, 19; fma 24, 25 (ready 30, 31). 31 cycles for both, where one after the other take 58.
 TEST(KernelCycles, UnrollingTwoCopiesHidesTheLatency) {
     CountingMachine counting;
     Unrolled<CountingMachine, 2> m(counting);
@@ -133,8 +133,8 @@ TEST(KernelCycles, UnrollingTwoCopiesHidesTheLatency) {
     reciprocalSqrt(m, k, x);
     const InstructionCounts c = counting.counts();
     EXPECT_EQ(c.instructions(), 12u);
-    EXPECT_EQ(c.dualIssued, 1u);
-    EXPECT_EQ(c.drainedCycles, 34u);
+    EXPECT_EQ(c.dualIssued, 0u);
+    EXPECT_EQ(c.drainedCycles, 31u);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // and a loop costs fixed + rows * (perRow + iterations * perIteration) (kernel_costs.h).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -22,8 +23,8 @@ inline constexpr std::uint32_t kIterationPixels = 4 * kUnroll;
 inline constexpr std::uint32_t kIterationBytes = 16 * kUnroll;      // of a 4-byte-per-pixel row
 inline constexpr std::uint32_t kIterationClassBytes = 8 * kUnroll;  // of a row of 16-bit classes
 static_assert(kUnroll % 2 == 0, "an iteration's classes are whole quadwords");
-inline constexpr std::uint32_t kAccLeadBytes = 48;        // 3 spare groups before each AO-product row
-inline constexpr float kNotReceiverDepth = 3.0e38f;      // depth at or above: no receiver (+inf in memory)
+inline constexpr std::uint32_t kAccLeadBytes = 48;   // 3 spare groups before each AO-product row
+inline constexpr float kNotReceiverDepth = 3.0e38f;  // depth at or above: no receiver (+inf in memory)
 
 enum class Occlusion { Cone, Cap };
 
@@ -45,7 +46,7 @@ struct TileView {
     std::uint32_t aoLead = 0;       // x0 mod 16: the AO row's first byte within its quadword
     std::uint32_t aoQuadwords = 0;  // per row
     // acc and ao hold rows up to a multiple of kUnroll (spare rows for the pack loop's copies).
-    float x0 = 0, y0 = 0;           // the tile's first pixel
+    float x0 = 0, y0 = 0;  // the tile's first pixel
     // Pixel (x, y) sees along (x * rayScaleX + rayBiasX, y * rayScaleY + rayBiasY, -1).
     float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
 };
@@ -92,6 +93,13 @@ struct TileFrustum {
     float rxMin = 0, rxMax = 0, ryMin = 0, ryMax = 0, dMin = 0, dMax = 0;
 };
 
+// What a culling block's frustum is made from.
+struct BlockFrustumInputs {
+    std::span<const std::byte> bounds;     // the block's (min, max, min, max) depth quadword
+    float x0 = 0, x1 = 0, y0 = 0, y1 = 0;  // its first and last pixel columns and rows
+    float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
+};
+
 namespace tile_detail {
 
 // Lane-wise min or max of the copies and lanes of v, as a scalar.
@@ -108,7 +116,9 @@ float reduceLanes(M& m, const typename M::f4& v, Reduce&& reduce) {
 // Copy u's 4 classes are the 8 bytes at idLead + 8 u of the iteration's classes, inside
 // quadword (idLead + 8 u) / 16; these shuffle patterns move them into the low halves of the
 // copy's words.
-inline std::uint32_t classQuadword(std::uint32_t idLead, int copy) { return (idLead + 8 * copy) / 16; }
+inline std::uint32_t classQuadword(std::uint32_t idLead, int copy) {
+    return (idLead + 8 * copy) / 16;
+}
 
 template <class M>
 typename M::u4 classPatterns(M& m, std::uint32_t idLead) {
@@ -150,6 +160,12 @@ void iterationOverhead(M& m) {
     m.branch(true);
 }
 template <class M>
+void rangeOverhead(M& m) {
+    m.scalarOp(Pipe::Even, 2);
+    m.scalarOp(Pipe::Even, 2);
+    m.branch(true);
+}
+template <class M>
 void rowOverhead(M& m) {
     m.scalarOp(Pipe::Even, 2);
     m.scalarOp(Pipe::Even, 2);
@@ -182,6 +198,71 @@ DepthBounds depthBoundsPass(M& m, const TileView& t) {
     bounds.any = bounds.min < kNotReceiverDepth;
     m.branch(false, !bounds.any);
     return bounds;
+}
+
+// ---- pass 1': depth bounds per culling block, for the tiles where a field survives -----------
+// A block is kBlockRows rows of one iteration (16 pixels). Block (br, i) of the tile's blocks
+// [blockRowBegin, blockRowEnd) x [iterationBegin, iterationEnd) gets one quadword at
+// 16 (br * t.iterations + i) of `bounds`: (min, max, min, max) of its receivers' depth
+// (min >= kNotReceiverDepth: none).
+inline constexpr std::uint32_t kBlockRows = 8;
+
+template <class M>
+void blockBoundsPass(M& m, const TileView& t, std::span<std::byte> bounds, std::uint32_t blockRowBegin,
+                     std::uint32_t blockRowEnd, std::uint32_t iterationBegin, std::uint32_t iterationEnd) {
+    auto& b = m.base();
+    const auto notReceiver = m.splats(kNotReceiverDepth);
+    const auto zero = m.splats(0.0f);
+    const auto pairs = b.constU4(wordShufflePattern(0, 4, 0, 4));
+    for (std::uint32_t br = blockRowBegin; br < blockRowEnd; ++br) {
+        const std::uint32_t r0 = br * kBlockRows, r1 = std::min(r0 + kBlockRows, t.rows);
+        for (std::uint32_t i = iterationBegin; i < iterationEnd; ++i) {
+            tile_detail::rowOverhead(m);
+            auto lo = notReceiver;
+            auto hi = zero;
+            for (std::uint32_t r = r0; r < r1; ++r) {
+                const auto d = m.loadF4(t.depth, tile_detail::inputOffset(t, r, i), 16);
+                lo = m.min(lo, d);
+                hi = m.max(hi, m.sel(zero, d, m.cmpgt(notReceiver, d)));
+                tile_detail::iterationOverhead(m);
+            }
+            auto l = lo[0], h = hi[0];
+            for (int u = 1; u < M::kCopies; ++u) {
+                l = b.min(l, lo[u]);
+                h = b.max(h, hi[u]);
+            }
+            for (const auto& pattern : {wordShufflePattern(2, 3, 0, 1), wordShufflePattern(1, 0, 3, 2)}) {
+                const auto p = b.constU4(pattern);
+                l = b.min(l, b.shuffle(l, l, p));
+                h = b.max(h, b.shuffle(h, h, p));
+            }
+            b.store(bounds, 16 * (std::size_t{br} * t.iterations + i), b.shuffle(l, h, pairs));
+        }
+    }
+}
+
+// A block's frustum, widened like the tile's (tile_job.cpp, tileFrustum) but by the larger of
+// each pair's two rays: the rays through its outermost pixel centres, and its depth bounds.
+template <class B>
+TileFrustum blockFrustum(B& b, const BlockFrustumInputs& in) {
+    const auto ray =
+        b.madd(b.constF4(in.x0, in.x1, in.y0, in.y1), b.constF4(in.rayScaleX, in.rayScaleX, in.rayScaleY, in.rayScaleY),
+               b.constF4(in.rayBiasX, in.rayBiasX, in.rayBiasY, in.rayBiasY));
+    const auto swapped = b.shuffle(ray, ray, b.constU4(wordShufflePattern(1, 0, 3, 2)));
+    const auto magnitude = b.splats(std::uint32_t{0x7fffffff});
+    const auto size = b.max(b.asF4(b.bitAnd(b.asU4(ray), magnitude)), b.asF4(b.bitAnd(b.asU4(swapped), magnitude)));
+    const auto widen = b.madd(size, b.splats(1e-4f), b.splats(1e-4f));
+    const auto lo = b.sub(b.min(ray, swapped), widen);
+    const auto hi = b.add(b.max(ray, swapped), widen);
+    const auto depth = b.mul(b.loadF4(in.bounds, 0), b.constF4(1.0f - 1e-4f, 1.0f + 1e-4f, 1.0f, 1.0f));
+    TileFrustum f;
+    f.rxMin = b.extract(lo, 0);
+    f.rxMax = b.extract(hi, 0);
+    f.ryMin = b.extract(lo, 2);
+    f.ryMax = b.extract(hi, 2);
+    f.dMin = b.extract(depth, 0);
+    f.dMax = b.extract(depth, 1);
+    return f;
 }
 
 // ---- pass 2: does a field's box miss the tile's frustum? -------------------------------------
@@ -229,7 +310,9 @@ struct FieldConstants {
 
     FieldConstants(M& m, std::span<const std::byte> record, const FieldPassSettings& s) : k(m) {
         auto& b = m.base();
-        auto splat = [&](std::size_t offset, int lane) { return M::share(b.splatLane(b.loadF4(record, offset), lane)); };
+        auto splat = [&](std::size_t offset, int lane) {
+            return M::share(b.splatLane(b.loadF4(record, offset), lane));
+        };
         for (int r = 0; r < 3; ++r) {
             const std::size_t row = offsetof(FieldEvalRecord, objectFromCamera) + 16 * r;
             m0[r] = splat(row, 0);
@@ -291,6 +374,10 @@ struct GridPoint {
 };
 
 // px: the lanes' pixel x; the loop steps it by kIterationPixels an iteration.
+// The operations are those of the plain statement (one axis after the other), issued breadth
+// first: the three axes' steps, the normal's decode and the class test are independent chains,
+// so each float op is followed by another chain's op before its result is used (as a list
+// scheduler orders them), and the 6-cycle float latency is hidden. The results are the same bits.
 template <class M>
 GridPoint<M> gridPoint(M& m, const FieldConstants<M>& c, const TileView& t, const RowConstants<M>& rc,
                        const typename M::f4& px, std::uint32_t row, std::uint32_t iteration,
@@ -301,36 +388,61 @@ GridPoint<M> gridPoint(M& m, const FieldConstants<M>& c, const TileView& t, cons
     GridPoint<M> p;
     const std::size_t at = tile_detail::inputOffset(t, row, iteration);
     const auto depth = m.loadF4(t.depth, at, 16);
-    const auto receiver = m.cmpgt(c.notReceiver, depth);
-    const auto d = m.sel(k.zero, depth, receiver);  // keeps the arithmetic finite
-    const auto rx = m.madd(px, rayScaleX, rayBiasX);
-    typename M::u4 outside{};
-    for (int i = 0; i < 3; ++i) {
-        const auto q = m.madd(d, m.madd(c.m0[i], rx, rc.b[i]), c.t[i]);
-        const auto out = m.bitOr(m.cmpgt(c.boxMin[i], q), m.cmpgt(q, c.boxMax[i]));
-        outside = i == 0 ? out : m.bitOr(outside, out);
-        p.g[i] = m.madd(q, c.gridScale[i], c.gridBias[i]);
-    }
-    p.inside = m.andc(receiver, outside);
-
-    p.n = decodeOctahedral(m, k, c.inverseSnormMax, m.loadU4(t.normal, at, 16));
-
+    const auto packed = m.asI4(m.loadU4(t.normal, at, 16));
     const std::size_t idAt = std::size_t{row} * t.idStride + std::size_t{iteration} * kIterationClassBytes;
     std::array<typename M::Base::u4, kIterationClassBytes / 16 + 1> quadwords;
     for (std::size_t j = 0; j < quadwords.size(); ++j) quadwords[j] = b.loadU4(t.ids, idAt + 16 * j);
     typename M::u4 source;
     for (int u = 0; u < M::kCopies; ++u) source[u] = quadwords[tile_detail::classQuadword(t.idLead, u)];
+
+    const auto rx = m.madd(px, rayScaleX, rayBiasX);
+    const auto receiver = m.cmpgt(c.notReceiver, depth);
+    const auto xWord = m.sl(packed, 16);
+    const auto d = m.sel(k.zero, depth, receiver);  // keeps the arithmetic finite
+    typename M::f4 a[3], q[3];
+    for (int i = 0; i < 3; ++i) a[i] = m.madd(c.m0[i], rx, rc.b[i]);
+    const auto yInt = m.sr(packed, 16);
+    const auto xInt = m.sr(xWord, 16);
+    for (int i = 0; i < 3; ++i) q[i] = m.madd(d, a[i], c.t[i]);
     const auto classes = m.shuffle(source, source, classPatterns);
+    auto nx = m.convtf(xInt);
+    auto ny = m.convtf(yInt);
+    for (int i = 0; i < 3; ++i) p.g[i] = m.madd(q[i], c.gridScale[i], c.gridBias[i]);
+    nx = m.mul(nx, c.inverseSnormMax);
+    ny = m.mul(ny, c.inverseSnormMax);
+    typename M::u4 outside{};
+    for (int i = 0; i < 3; ++i) {
+        const auto out = m.bitOr(m.cmpgt(c.boxMin[i], q[i]), m.cmpgt(q[i], c.boxMax[i]));
+        outside = i == 0 ? out : m.bitOr(outside, out);
+    }
+    p.inside = m.andc(receiver, outside);
     const auto self = m.nor(m.cmpgt(c.selfFirst, classes), m.cmpgt(classes, c.selfLast));
     const auto offsetLanes = m.bitOr(self, c.offsetAll);
 
+    // decodeOctahedral (normal_packing.h), the same steps.
+    const auto nz = m.sub(m.sub(k.one, absolute(m, k, nx)), absolute(m, k, ny));
+    const auto fold = m.max(m.sub(k.zero, nz), k.zero);
+    nx = m.sub(nx, m.asF4(m.bitOr(m.asU4(fold), m.bitAnd(m.asU4(nx), k.sign))));
+    ny = m.sub(ny, m.asF4(m.bitOr(m.asU4(fold), m.bitAnd(m.asU4(ny), k.sign))));
+    const auto zz = m.mul(nz, nz);
+    const auto yyzz = m.madd(ny, ny, zz);
+    const auto nLength2 = m.madd(nx, nx, yyzz);
+    // reciprocalSqrt (simd_math.h), the same steps.
+    const auto y0 = m.rsqrte(nLength2);
+    const auto halfX = m.mul(nLength2, k.half);
+    const auto halfXy0 = m.mul(halfX, y0);
+    const auto e = m.nmsub(halfXy0, y0, k.half);
+    const auto inverseLength = m.madd(y0, e, y0);
+    p.n = {m.mul(nx, inverseLength), m.mul(ny, inverseLength), m.mul(nz, inverseLength)};
+
     typename M::f4 v[3];
-    for (int i = 0; i < 3; ++i)
-        v[i] = m.madd(c.normalToVoxel[i][0], p.n.x,
-                      m.madd(c.normalToVoxel[i][1], p.n.y, m.mul(c.normalToVoxel[i][2], p.n.z)));
+    for (int i = 0; i < 3; ++i) v[i] = m.mul(c.normalToVoxel[i][2], p.n.z);
+    for (int i = 0; i < 3; ++i) v[i] = m.madd(c.normalToVoxel[i][1], p.n.y, v[i]);
+    for (int i = 0; i < 3; ++i) v[i] = m.madd(c.normalToVoxel[i][0], p.n.x, v[i]);
     const auto length2 = m.madd(v[0], v[0], m.madd(v[1], v[1], m.mul(v[2], v[2])));
     const auto scale = m.sel(k.zero, m.mul(c.offset, reciprocalSqrt(m, k, m.max(length2, k.tiny))), offsetLanes);
-    for (int i = 0; i < 3; ++i) p.g[i] = clamp(m, m.madd(v[i], scale, p.g[i]), k.zero, c.gridMax[i]);
+    for (int i = 0; i < 3; ++i) p.g[i] = m.madd(v[i], scale, p.g[i]);
+    for (int i = 0; i < 3; ++i) p.g[i] = clamp(m, p.g[i], k.zero, c.gridMax[i]);
     return p;
 }
 
@@ -379,9 +491,11 @@ TouchedVoxels touchedVoxelsPass(M& m, const TileView& t, std::span<const std::by
 }
 
 // ---- pass 4: one field (or one window of it) multiplied into the AO product -------------------
+// The field's part of the tile is a list of ranges (the culling blocks its box may touch,
+// runs of them per block row); the per-field set-up is made once for all of them.
 template <class M>
 void evaluateFieldPass(M& m, const TileView& t, std::span<const std::byte> record, std::span<const std::byte> texture,
-                       const TextureWindow& w, const PassRange& range, const FieldPassSettings& s) {
+                       const TextureWindow& w, std::span<const PassRange> ranges, const FieldPassSettings& s) {
     const FieldConstants<M> c(m, record, s);
     const auto& k = c.k;
     auto& b = m.base();
@@ -400,78 +514,139 @@ void evaluateFieldPass(M& m, const TileView& t, std::span<const std::byte> recor
     const auto ownZ0 = m.splats(static_cast<float>(w.ownZ0)), ownZ1 = m.splats(static_cast<float>(w.ownZ1));
     // base = z0 * sliceBytes + y0 * rowPitch + x0 * 4 - (w.z0 * sliceBytes + w.y0 * rowPitch)
     const auto originBias = m.sub(k.zero, m.madd(wz0, sliceBytes, m.mul(wy0, rowPitch)));
-    const auto twoOver255 = m.splats(2.0f / 255.0f), inverse255 = m.splats(1.0f / 255.0f);
+    // A texel byte v becomes the float 1 + v / 2^15 by one shuffle: v into bits 8..15 of the
+    // word 0x3f800000 (1.0f). Then L - 1 = v / 2^15 exactly, and every lerp below is the lerp of
+    // the byte values scaled by 2^-15, exactly, so the result has the same bits as converting
+    // the bytes with cuflt (an even-pipe instruction per corner and channel) and lerping those.
+    const auto twoOver255 = m.splats(2.0f / 255.0f * 32768.0f);  // the float 2/255, times 2^15
+    const auto inverse255 = m.splats(1.0f / 255.0f * 32768.0f);
     const auto axisFloor = m.splats(1e-12f);
-    // Byte ch of each texel word into the low byte of its word.
+    const auto oneBits = m.splats(std::uint32_t{0x3f800000u});
+    // Byte ch of each texel word into bits 8..15 of a word 0x3f80??00.
     typename M::u4 channel[4];
     for (std::uint32_t ch = 0; ch < 4; ++ch) {
         std::array<std::uint32_t, 4> pattern{};
-        for (std::uint32_t lane = 0; lane < 4; ++lane) pattern[lane] = (4 * lane + ch) | 0x80808000u;
+        for (std::uint32_t lane = 0; lane < 4; ++lane)
+            pattern[lane] = 0x80u | (4 * lane + ch) << 8 | (16 + 4 * lane + 2) << 16 | (16 + 4 * lane + 3) << 24;
         channel[ch] = m.constU4(pattern);
     }
 
-    for (std::uint32_t r = range.rowBegin; r < range.rowEnd; ++r) {
-        tile_detail::rowOverhead(m);
-        const RowConstants<M> rc = rowConstants(m, c, t, r, range.iterationBegin, copyOffsets);
-        auto px = rc.px;
-        for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
-            const GridPoint<M> p = gridPoint(m, c, t, rc, px, r, i, patterns, rayScaleX, rayBiasX);
-            px = m.add(px, step);
-            typename M::f4 lower[3], frac[3];
-            for (int a = 0; a < 3; ++a) {
-                lower[a] = m.convtf(m.convts(p.g[a]));  // floor: g >= 0
-                frac[a] = m.sub(p.g[a], lower[a]);
-            }
-            const auto owned = m.nor(m.bitOr(m.cmpgt(ownY0, lower[1]), m.cmpgt(lower[1], ownY1)),
-                                     m.bitOr(m.cmpgt(ownZ0, lower[2]), m.cmpgt(lower[2], ownZ1)));
-            const auto live = m.bitAnd(p.inside, owned);
-            // Lanes this window does not own are clamped into it so that their loads stay in it.
-            lower[1] = clamp(m, lower[1], wy0, wy1);
-            lower[2] = clamp(m, lower[2], wz0, wz1);
-            const auto upperX = m.min(m.add(lower[0], k.one), c.gridMax[0]);
-            const auto upperY = m.min(m.add(lower[1], k.one), wy1);
-            const auto upperZ = m.min(m.add(lower[2], k.one), wz1);
-            const auto base = m.madd(lower[2], sliceBytes, m.madd(lower[1], rowPitch, m.madd(lower[0], four, originBias)));
-            const auto o000 = m.convts(base);
-            const auto dx = m.convts(m.mul(m.sub(upperX, lower[0]), four));
-            const auto dy = m.convts(m.mul(m.sub(upperY, lower[1]), rowPitch));
-            const auto dz = m.convts(m.mul(m.sub(upperZ, lower[2]), sliceBytes));
-            const auto o010 = m.add(o000, dy);
-            const auto o001 = m.add(o000, dz);
-            const auto o011 = m.add(o001, dy);
-            const std::array<typename M::i4, 8> corner = {o000,           m.add(o000, dx), o010, m.add(o010, dx),
-                                                          o001,           m.add(o001, dx), o011, m.add(o011, dx)};
-            std::array<typename M::u4, 8> texel;
-            for (int j = 0; j < 8; ++j) texel[j] = m.gather4(texture, m.asU4(corner[j]));
+    for (const PassRange& range : ranges) {
+        tile_detail::rangeOverhead(m);
+        for (std::uint32_t r = range.rowBegin; r < range.rowEnd; ++r) {
+            tile_detail::rowOverhead(m);
+            const RowConstants<M> rc = rowConstants(m, c, t, r, range.iterationBegin, copyOffsets);
+            auto px = rc.px;
+            for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
+                const GridPoint<M> p = gridPoint(m, c, t, rc, px, r, i, patterns, rayScaleX, rayBiasX);
+                px = m.add(px, step);
+                // Lower corner, fractions, ownership and the corners' byte offsets, breadth first.
+                typename M::f4 lower[3], frac[3];
+                typename M::i4 lowerInt[3];
+                for (int a = 0; a < 3; ++a) lowerInt[a] = m.convts(p.g[a]);
+                for (int a = 0; a < 3; ++a) lower[a] = m.convtf(lowerInt[a]);  // floor: g >= 0
+                for (int a = 0; a < 3; ++a) frac[a] = m.sub(p.g[a], lower[a]);
+                auto base = m.madd(lower[0], four, originBias);
+                const auto upperX1 = m.add(lower[0], k.one);
+                const auto owned = m.nor(m.bitOr(m.cmpgt(ownY0, lower[1]), m.cmpgt(lower[1], ownY1)),
+                                         m.bitOr(m.cmpgt(ownZ0, lower[2]), m.cmpgt(lower[2], ownZ1)));
+                const auto live = m.bitAnd(p.inside, owned);
+                // Lanes this window does not own are clamped into it so that their loads stay in it.
+                lower[1] = clamp(m, lower[1], wy0, wy1);
+                lower[2] = clamp(m, lower[2], wz0, wz1);
+                const auto upperY1 = m.add(lower[1], k.one);
+                const auto upperZ1 = m.add(lower[2], k.one);
+                base = m.madd(lower[1], rowPitch, base);
+                const auto upperX = m.min(upperX1, c.gridMax[0]);
+                const auto upperY = m.min(upperY1, wy1);
+                const auto upperZ = m.min(upperZ1, wz1);
+                base = m.madd(lower[2], sliceBytes, base);
+                const auto spanX = m.sub(upperX, lower[0]);
+                const auto spanY = m.sub(upperY, lower[1]);
+                const auto spanZ = m.sub(upperZ, lower[2]);
+                const auto o000 = m.convts(base);
+                const auto bytesX = m.mul(spanX, four);
+                const auto bytesY = m.mul(spanY, rowPitch);
+                const auto bytesZ = m.mul(spanZ, sliceBytes);
+                const auto dx = m.convts(bytesX);
+                const auto dy = m.convts(bytesY);
+                const auto dz = m.convts(bytesZ);
+                const auto o010 = m.add(o000, dy);
+                const auto o001 = m.add(o000, dz);
+                const auto o011 = m.add(o001, dy);
+                const std::array<typename M::i4, 8> corner = {o000, m.add(o000, dx), o010, m.add(o010, dx),
+                                                              o001, m.add(o001, dx), o011, m.add(o011, dx)};
+                std::array<typename M::u4, 8> texel;
+                for (int j = 0; j < 8; ++j) texel[j] = m.gather4(texture, m.asU4(corner[j]));
 
-            typename M::f4 value[4];
-            for (int ch = 0; ch < 4; ++ch) {
-                typename M::f4 v[8];
-                for (int j = 0; j < 8; ++j) v[j] = m.convtf(m.shuffle(texel[j], texel[j], channel[ch]));
-                typename M::f4 x[4];
-                for (int j = 0; j < 4; ++j) x[j] = m.madd(frac[0], m.sub(v[2 * j + 1], v[2 * j]), v[2 * j]);
-                const auto y0 = m.madd(frac[1], m.sub(x[1], x[0]), x[0]);
-                const auto y1 = m.madd(frac[1], m.sub(x[3], x[2]), x[2]);
-                value[ch] = m.madd(frac[2], m.sub(y1, y0), y0);
+                // Trilinear per channel, the channels in lockstep (independent chains): corner pair
+                // j's x lerp right after its texels are converted, then the y and z lerps.
+                // Software-pipelined over the corner pairs: pair j's 8 shuffles (odd pipe) issue
+                // alternating with pair j-1's subtractions and lerps (even pipe), so they dual-issue.
+                typename M::f4 x[4][4];
+                typename M::f4 l[2][2][4];  // [j % 2][corner of the pair][channel]
+                typename M::f4 v0[4], dv[4];
+                for (int j = 0; j <= 4; ++j) {
+                    for (int e = 0; e < 12; ++e) {
+                        const bool even = j > 0, odd = j < 4 && e < 8;
+                        if (!even && !odd) break;
+                        m.interleave(
+                            [&](int u) {
+                                if (!even) return;
+                                const auto& lp = l[(j - 1) % 2];
+                                const int ch = e % 4;
+                                if (e < 4)
+                                    v0[ch][u] = b.sub(lp[0][ch][u], k.one[u]);  // v0 / 2^15, exact
+                                else if (e < 8)
+                                    dv[ch][u] = b.sub(lp[1][ch][u], lp[0][ch][u]);  // exact
+                                else
+                                    x[ch][j - 1][u] = b.madd(frac[0][u], dv[ch][u], v0[ch][u]);
+                            },
+                            [&](int u) {
+                                if (!odd) return;
+                                const int which = e % 2, ch = e / 2;
+                                l[j % 2][which][ch][u] =
+                                    b.asF4(b.shuffle(texel[2 * j + which][u], oneBits[u], channel[ch][u]));
+                            });
+                    }
+                }
+                typename M::f4 dy0[4], dy1[4], y0[4], y1[4], value[4];
+                for (int ch = 0; ch < 4; ++ch) {
+                    dy0[ch] = m.sub(x[ch][1], x[ch][0]);
+                    dy1[ch] = m.sub(x[ch][3], x[ch][2]);
+                }
+                for (int ch = 0; ch < 4; ++ch) {
+                    y0[ch] = m.madd(frac[1], dy0[ch], x[ch][0]);
+                    y1[ch] = m.madd(frac[1], dy1[ch], x[ch][2]);
+                }
+                for (int ch = 0; ch < 4; ++ch) dy0[ch] = m.sub(y1[ch], y0[ch]);
+                for (int ch = 0; ch < 4; ++ch) value[ch] = m.madd(frac[2], dy0[ch], y0[ch]);
+                typename M::f4 axis[3];
+                for (int a = 0; a < 3; ++a) axis[a] = m.madd(value[a], twoOver255, k.minusOne);
+                const auto A = m.mul(value[3], inverse255);
+                typename M::f4 world[3];
+                for (int a = 0; a < 3; ++a) world[a] = m.mul(c.axisToWorld[a][2], axis[2]);
+                auto axisLength2 = m.mul(axis[2], axis[2]);
+                for (int a = 0; a < 3; ++a) world[a] = m.madd(c.axisToWorld[a][1], axis[1], world[a]);
+                axisLength2 = m.madd(axis[1], axis[1], axisLength2);
+                for (int a = 0; a < 3; ++a) world[a] = m.madd(c.axisToWorld[a][0], axis[0], world[a]);
+                axisLength2 = m.madd(axis[0], axis[0], axisLength2);
+                auto worldLength2 = m.mul(world[2], world[2]);
+                auto nDotAxis = m.mul(p.n.z, world[2]);
+                worldLength2 = m.madd(world[1], world[1], worldLength2);
+                nDotAxis = m.madd(p.n.y, world[1], nDotAxis);
+                worldLength2 = m.madd(world[0], world[0], worldLength2);
+                nDotAxis = m.madd(p.n.x, world[0], nDotAxis);
+                const auto hasAxis = m.bitAnd(m.cmpgt(axisLength2, axisFloor), m.cmpgt(worldLength2, k.zero));
+                const auto cosB =
+                    m.sel(k.zero, m.mul(nDotAxis, reciprocalSqrt(m, k, m.max(worldLength2, k.tiny))), hasAxis);
+                const auto o =
+                    s.model == Occlusion::Cap ? capOcclusionKernel(m, k, A, cosB) : coneOcclusionKernel(m, k, A, cosB);
+                const std::size_t accAt = tile_detail::accOffset(t, r, i);
+                const auto acc = m.loadF4(t.acc, accAt, 16);
+                m.store(t.acc, accAt, 16, m.nmsub(acc, m.sel(k.zero, o, live), acc));
+                tile_detail::iterationOverhead(m);
             }
-            typename M::f4 axis[3];
-            for (int a = 0; a < 3; ++a) axis[a] = m.madd(value[a], twoOver255, k.minusOne);
-            const auto A = m.mul(value[3], inverse255);
-            typename M::f4 world[3];
-            for (int a = 0; a < 3; ++a)
-                world[a] = m.madd(c.axisToWorld[a][0], axis[0],
-                                  m.madd(c.axisToWorld[a][1], axis[1], m.mul(c.axisToWorld[a][2], axis[2])));
-            const auto axisLength2 = m.madd(axis[0], axis[0], m.madd(axis[1], axis[1], m.mul(axis[2], axis[2])));
-            const auto worldLength2 =
-                m.madd(world[0], world[0], m.madd(world[1], world[1], m.mul(world[2], world[2])));
-            const auto nDotAxis = m.madd(p.n.x, world[0], m.madd(p.n.y, world[1], m.mul(p.n.z, world[2])));
-            const auto hasAxis = m.bitAnd(m.cmpgt(axisLength2, axisFloor), m.cmpgt(worldLength2, k.zero));
-            const auto cosB = m.sel(k.zero, m.mul(nDotAxis, reciprocalSqrt(m, k, m.max(worldLength2, k.tiny))), hasAxis);
-            const auto o = s.model == Occlusion::Cap ? capOcclusionKernel(m, k, A, cosB) : coneOcclusionKernel(m, k, A, cosB);
-            const std::size_t accAt = tile_detail::accOffset(t, r, i);
-            const auto acc = m.loadF4(t.acc, accAt, 16);
-            m.store(t.acc, accAt, 16, m.nmsub(acc, m.sel(k.zero, o, live), acc));
-            tile_detail::iterationOverhead(m);
         }
     }
 }

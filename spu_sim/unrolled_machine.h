@@ -46,9 +46,7 @@ public:
     i4 splats(std::int32_t x) { return share(m_.splats(x)); }
     f4 constF4(float a, float b, float c, float d) { return share(m_.constF4(a, b, c, d)); }
     u4 constU4(const std::array<std::uint32_t, 4>& w) { return share(m_.constU4(w)); }
-    i4 constI4(std::int32_t a, std::int32_t b, std::int32_t c, std::int32_t d) {
-        return share(m_.constI4(a, b, c, d));
-    }
+    i4 constI4(std::int32_t a, std::int32_t b, std::int32_t c, std::int32_t d) { return share(m_.constI4(a, b, c, d)); }
 
     template <class V>
     u4 asU4(const std::array<V, U>& a) {
@@ -84,11 +82,16 @@ public:
     f4 nmsub(const f4& a, const f4& b, const f4& c) {
         return each([this](const auto& x, const auto& y, const auto& z) { return m_.nmsub(x, y, z); }, a, b, c);
     }
+    // Every copy's estimate, then every copy's interpolation (fi waits on its estimate).
     f4 re(const f4& a) {
-        return each([this](const auto& x) { return m_.re(x); }, a);
+        std::array<typename M::Estimate, U> e;
+        for (int u = 0; u < U; ++u) e[u] = m_.reEstimate(a[u]);
+        return each([this](const auto& x) { return m_.interpolate(x); }, e);
     }
     f4 rsqrte(const f4& a) {
-        return each([this](const auto& x) { return m_.rsqrte(x); }, a);
+        std::array<typename M::Estimate, U> e;
+        for (int u = 0; u < U; ++u) e[u] = m_.rsqrteEstimate(a[u]);
+        return each([this](const auto& x) { return m_.interpolate(x); }, e);
     }
 
     template <class V>
@@ -157,8 +160,27 @@ public:
         return each([this](const V& x, const V& y, const auto& p) { return m_.shuffle(x, y, p); }, a, b, pattern);
     }
 
+    // The copies' loads first, then their shuffles, then their selects (the instructions of
+    // U gather4s, ordered so that none waits on the one just before it).
     u4 gather4(std::span<const std::byte> table, const u4& byteOffsets) {
-        return each([this, table](const auto& offsets) { return m_.gather4(table, offsets); }, byteOffsets);
+        std::array<typename M::GatherLoads, U> loads;
+        for (int u = 0; u < U; ++u) loads[u] = m_.gatherLoads(table, byteOffsets[u]);
+        std::array<typename M::GatherPlaced, U> placed;
+        for (int u = 0; u < U; ++u) placed[u] = m_.gatherPlace(loads[u]);
+        u4 out;
+        for (int u = 0; u < U; ++u) out[u] = m_.gatherMerge(placed[u]);
+        return out;
+    }
+
+    // Two independent instructions per copy, alternating copy by copy: even(u) then odd(u)
+    // issue one instruction each for copy u (on the base machine). An even-pipe instruction
+    // followed by an odd-pipe one can dual-issue; ops issued copy block by copy block rarely do.
+    template <class Even, class Odd>
+    void interleave(Even&& even, Odd&& odd) {
+        for (int u = 0; u < U; ++u) {
+            even(u);
+            odd(u);
+        }
     }
 
     // ---- local store: copy u's quadword lies copyStride bytes after copy u-1's ---------------

@@ -60,6 +60,32 @@ TEST(OcclusionKernel, CapAtTheCaseBoundariesAndCorners) {
     EXPECT_LT(worst, 1e-4);
 }
 
+TEST(OcclusionKernel, ScheduledCapHasTheSameBitsAsThePlainStatement) {
+    // The scheduled kernel reorders the plain one's operations; on the counting machine (the
+    // same native values) and natively, every lane must come out identical.
+    NativeMachine m;
+    const MathConstants<NativeMachine> k(m);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> a(-0.05f, 1.05f), c(-1.05f, 1.05f);
+    for (int i = 0; i < 200000; ++i) {
+        const auto A = m.constF4(a(rng), a(rng), i % 7 == 0 ? 0.0f : a(rng), i % 11 == 0 ? 1.0f : a(rng));
+        const auto cosB = m.constF4(c(rng), c(rng), i % 5 == 0 ? 1.0f : c(rng), i % 3 == 0 ? -1.0f : c(rng));
+        const auto x = NativeMachine::lanes(m.asU4(capOcclusionKernel(m, k, A, cosB)));
+        const auto y = NativeMachine::lanes(m.asU4(capOcclusionKernelPlain(m, k, A, cosB)));
+        ASSERT_EQ(x, y) << "at sample " << i;
+    }
+    CountingMachine counting;
+    const MathConstants<CountingMachine> kc(counting);
+    counting.reset();
+    capOcclusionKernel(counting, kc, counting.splats(0.5f), counting.splats(0.25f));
+    const InstructionCounts scheduled = counting.counts();
+    counting.reset();
+    capOcclusionKernelPlain(counting, kc, counting.splats(0.5f), counting.splats(0.25f));
+    const InstructionCounts plain = counting.counts();
+    EXPECT_LE(scheduled.instructions(), plain.instructions());
+    EXPECT_LE(scheduled.drainedCycles, plain.drainedCycles);
+}
+
 TEST(OcclusionKernel, ConeMatchesTheClosedForm) {
     const double worst = worstOverTheSquare(
         401, [](auto& m, auto& k, auto A, auto c) { return coneOcclusionKernel(m, k, A, c); }, coneOcclusion);
@@ -77,7 +103,8 @@ TEST(NormalPacking, OctahedralRoundTripIsWithin5e5Radians) {
     for (std::size_t i = 0; i + 4 <= normals.size(); i += 4) {
         std::uint32_t w[4];
         for (int l = 0; l < 4; ++l) w[l] = encodeOctahedral(normals[i + l][0], normals[i + l][1], normals[i + l][2]);
-        const Vec3<NativeMachine> n = decodeOctahedral(m, k, m.splats(1.0f / kSnorm16Max), m.constU4(w[0], w[1], w[2], w[3]));
+        const Vec3<NativeMachine> n =
+            decodeOctahedral(m, k, m.splats(1.0f / kSnorm16Max), m.constU4(w[0], w[1], w[2], w[3]));
         const auto x = NativeMachine::lanes(n.x), y = NativeMachine::lanes(n.y), z = NativeMachine::lanes(n.z);
         for (int l = 0; l < 4; ++l) {
             const auto& a = normals[i + l];
@@ -101,7 +128,8 @@ TEST(ReceiverClasses, NestedSubtreesBecomeRanges) {
         for (std::uint32_t node = 0; node < 10; ++node) {
             const std::uint16_t cls = c.classOf(node);
             const bool own = node < 8 && sets[f][node];
-            EXPECT_EQ(own, c.ownRange[f].first <= cls && cls <= c.ownRange[f].last) << "field " << f << " node " << node;
+            EXPECT_EQ(own, c.ownRange[f].first <= cls && cls <= c.ownRange[f].last)
+                << "field " << f << " node " << node;
         }
     EXPECT_EQ(c.classOf(0), c.classOf(7));  // in no field: one class
     EXPECT_EQ(c.classOf(0), c.classOf(1000));
