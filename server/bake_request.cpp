@@ -104,6 +104,17 @@ int parseInt(const std::string& text, const std::string& field) {
   return v;
 }
 
+// Query values are percent-decoded bytes; the names a job keeps go into the journal's and the
+// replies' JSON, which must be UTF-8.
+bool isUtf8(const std::string& s) {
+  try {
+    (void)json(s).dump();
+    return true;
+  } catch (const json::type_error&) {
+    return false;
+  }
+}
+
 double parseNumber(const std::string& text, const std::string& field) {
   size_t used = 0;
   double v = 0.0;
@@ -171,7 +182,7 @@ BakeRequest parseUploadQuery(const std::multimap<std::string, std::string>& quer
     if (key != "object" && !seen.insert(key).second)
       bad("query parameter '" + key + "' given more than once");
     if (key == "object") {
-      if (value.empty()) bad("'object' must be a non-empty node name");
+      if (value.empty() || !isUtf8(value)) bad("'object' must be a non-empty UTF-8 node name");
       r.objects.push_back(value);
     } else if (key == "res") {
       glm::ivec3 v;
@@ -196,7 +207,8 @@ BakeRequest parseUploadQuery(const std::multimap<std::string, std::string>& quer
     } else if (key == "method") {
       r.method = methodFrom(value, "method");
     } else if (key == "name") {
-      if (value.empty() || value.size() > 1024) bad("'name' must hold 1..1024 characters");
+      if (value.empty() || value.size() > 1024 || !isUtf8(value))
+        bad("'name' must hold 1..1024 bytes of UTF-8");
       r.name = value;
     }
   }

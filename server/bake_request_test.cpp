@@ -59,13 +59,17 @@ TEST(BakeRequest, QueryForm) {
   EXPECT_EQ(*r.padding, 0.1);
   EXPECT_EQ(r.name, "x.glb");
   for (const std::multimap<std::string, std::string>& q :
-       std::vector<std::multimap<std::string, std::string>>{{{"res", "4,5"}},
-                                                            {{"res", "4,5,6,7"}},
-                                                            {{"cube", "8"}, {"cube", "16"}},
-                                                            {{"cube", "x"}},
-                                                            {{"padding", "nan"}},
-                                                            {{"scene", "a.glb"}},
-                                                            {{"object", ""}}})
+       std::vector<std::multimap<std::string, std::string>>{
+           {{"res", "4,5"}},
+           {{"res", "4,5,6,7"}},
+           {{"cube", "8"}, {"cube", "16"}},
+           {{"cube", "x"}},
+           {{"padding", "nan"}},
+           {{"scene", "a.glb"}},
+           {{"object", ""}},
+           // kept in the journal's JSON: UTF-8 only
+           {{"name", "\xff.glb"}},
+           {{"object", "Car\xc3"}}})
     EXPECT_EQ(statusOf([&] { parseUploadQuery(q); }), 400) << q.begin()->first;
 }
 

@@ -3,7 +3,6 @@
 #include <httplib.h>
 
 #include <algorithm>
-#include <cctype>
 #include <optional>
 
 #include "base/manifest.h"
@@ -17,22 +16,13 @@ namespace {
 
 void sendJson(httplib::Response& res, int status, const json& body) {
   res.status = status;
-  res.set_content(body.dump(2) + "\n", "application/json");
+  res.set_content(jsonReplyBody(body), "application/json");
 }
 
 void sendError(httplib::Response& res, int status, const std::string& message) {
   if (status == 429 || status == 503) res.set_header("Retry-After", "1");
   if (status == 401) res.set_header("WWW-Authenticate", "Bearer realm=\"aofield\"");
   sendJson(res, status, {{"error", message}});
-}
-
-std::string mediaType(const httplib::Request& req) {
-  std::string t = req.get_header_value("Content-Type");
-  t = t.substr(0, t.find(';'));
-  t.erase(std::remove_if(t.begin(), t.end(), [](unsigned char c) { return std::isspace(c); }),
-          t.end());
-  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
-  return t;
 }
 
 const char* kUnauthorized =
@@ -68,9 +58,10 @@ void postBake(ApiContext& ctx, const httplib::Request& req, httplib::Response& r
     drain();
     return sendError(res, 401, kUnauthorized);
   }
-  const std::string type = mediaType(req);
-  const bool upload = type == "model/gltf-binary" || type == "application/octet-stream";
-  if (!upload && type != "application/json") {
+  const std::string type = mediaType(req.get_header_value("Content-Type"));
+  const std::optional<BodyKind> kind = bodyKindOf(type);
+  const bool upload = kind == BodyKind::Glb;
+  if (!kind) {
     drain();
     return sendError(res, 415,
                      "Content-Type must be application/json (a scene under the server's --root) or "
@@ -98,25 +89,10 @@ void postBake(ApiContext& ctx, const httplib::Request& req, httplib::Response& r
                          std::to_string(ctx.limits.maxBodyBytes) + " bytes (--max-body)");
   if (!read) return sendError(res, 400, "the request body could not be read");
   try {
-    Scheduler::Submitted s;
-    if (upload) {
-      std::multimap<std::string, std::string> query(req.params.begin(), req.params.end());
-      BakeRequest r = parseUploadQuery(query);
-      JobInput in;
-      in.kind = JobInput::Kind::Upload;
-      in.displayName = r.name.empty() ? "upload.glb" : r.name;
-      s = ctx.scheduler.submit(r, in, body);
-    } else {
-      if (!req.params.empty())
-        throw RequestError(
-            400, "query parameters go with GLB uploads; put the options in the JSON body");
-      BakeRequest r = parseJsonRequest(body);
-      JobInput in;
-      in.kind = JobInput::Kind::Path;
-      in.path = r.scene;
-      in.displayName = r.scene;
-      s = ctx.scheduler.submit(r, in);
-    }
+    const std::multimap<std::string, std::string> query(req.params.begin(), req.params.end());
+    const Submission sub = parseSubmission(*kind, query, body);
+    const Scheduler::Submitted s = upload ? ctx.scheduler.submit(sub.request, sub.input, body)
+                                          : ctx.scheduler.submit(sub.request, sub.input);
     res.set_header("Location", "/v1/bakes/" + s.job["id"].get<std::string>());
     sendJson(res, s.finished ? 200 : 202, s.job);
   } catch (const RequestError& e) {
@@ -136,6 +112,10 @@ httplib::Server::Handler guarded(F f) {
 }
 
 }  // namespace
+
+std::string jsonReplyBody(const json& body) {
+  return body.dump(2, ' ', false, json::error_handler_t::replace) + "\n";
+}
 
 void installRoutes(httplib::Server& server, ApiContext& ctx) {
   server.set_payload_max_length(ctx.limits.maxBodyBytes);
@@ -166,18 +146,15 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
                sendJson(res, 200, ctx.scheduler.list(std::clamp<size_t>(limit, 1, 10000)));
              }));
 
-  server.Get(R"(/v1/bakes/([^/]+))",
-             guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+  server.Get(kJobRoute, guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                sendJson(res, 200, ctx.scheduler.describe(req.matches[1]));
              }));
 
-  server.Delete(R"(/v1/bakes/([^/]+))",
-                guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+  server.Delete(kJobRoute, guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                   sendJson(res, 200, ctx.scheduler.cancel(req.matches[1]));
                 }));
 
-  server.Get(R"(/v1/bakes/([^/]+)/files/([^/]+))",
-             guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+  server.Get(kJobFileRoute, guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                Scheduler::File f = ctx.scheduler.file(req.matches[1], req.matches[2]);
                res.set_header("ETag", "\"" + f.sha256 + "\"");
                res.set_content(std::move(f.bytes), f.contentType.c_str());

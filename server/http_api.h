@@ -4,6 +4,9 @@
 
 #include <atomic>
 #include <cstddef>
+#include <string>
+
+#include <nlohmann/json.hpp>
 
 #include "server/auth.h"
 #include "server/metrics.h"
@@ -30,5 +33,13 @@ struct ApiContext {
 };
 
 void installRoutes(httplib::Server& server, ApiContext& context);
+
+// The routes that take a job id and an output file name (matched against the decoded path).
+inline constexpr const char* kJobRoute = R"(/v1/bakes/([^/]+))";
+inline constexpr const char* kJobFileRoute = R"(/v1/bakes/([^/]+)/files/([^/]+))";
+
+// Every reply's JSON text.  Request paths and query strings are not always UTF-8, and an
+// error message may quote them: invalid bytes become U+FFFD instead of failing the reply.
+std::string jsonReplyBody(const nlohmann::json& body);
 
 }  // namespace aof::server

@@ -1,5 +1,7 @@
 #include "server/job_input.h"
 
+#include <algorithm>
+#include <cctype>
 #include <fstream>
 
 #include "base/atomic_file.h"
@@ -25,7 +27,77 @@ std::span<const std::byte> asBytes(std::string_view s) {
   return std::as_bytes(std::span(s.data(), s.size()));
 }
 
+// Plans a loaded scene; every aof::Error becomes a RequestError 400.
+template <class LoadScene>
+LoadedScene planned(LoadScene loadScene, const std::string& where,
+                    const bake::BakeOptions& options) {
+  LoadedScene loaded;
+  try {
+    loaded.scene = loadScene();
+    loaded.plans = bake::planBake(*loaded.scene, options);
+  } catch (const RequestError&) {
+    throw;
+  } catch (const Error& e) {
+    throw RequestError(400, e.what());
+  }
+  if (loaded.plans.empty())
+    throw RequestError(
+        400, where + ": nothing to bake: no node carries extras.aofield and no objects were named");
+  return loaded;
+}
+
 }  // namespace
+
+std::string mediaType(std::string_view contentType) {
+  std::string t(contentType.substr(0, contentType.find(';')));
+  t.erase(std::remove_if(t.begin(), t.end(), [](unsigned char c) { return std::isspace(c); }),
+          t.end());
+  std::transform(t.begin(), t.end(), t.begin(), [](unsigned char c) { return std::tolower(c); });
+  return t;
+}
+
+std::optional<BodyKind> bodyKindOf(const std::string& type) {
+  if (type == "model/gltf-binary" || type == "application/octet-stream") return BodyKind::Glb;
+  if (type == "application/json") return BodyKind::Json;
+  return std::nullopt;
+}
+
+Submission parseSubmission(BodyKind kind, const std::multimap<std::string, std::string>& query,
+                           std::string_view body) {
+  Submission s;
+  if (kind == BodyKind::Glb) {
+    s.request = parseUploadQuery(query);
+    s.input.kind = JobInput::Kind::Upload;
+    s.input.displayName = s.request.name.empty() ? "upload.glb" : s.request.name;
+  } else {
+    if (!query.empty())
+      throw RequestError(400,
+                         "query parameters go with GLB uploads; put the options in the JSON body");
+    s.request = parseJsonRequest(body);
+    s.input.kind = JobInput::Kind::Path;
+    s.input.path = s.request.scene;
+    s.input.displayName = s.request.scene;
+  }
+  return s;
+}
+
+void checkUpload(std::string_view bytes, const std::string& where) {
+  if (bytes.size() < 12 || bytes.substr(0, 4) != "glTF")
+    throw RequestError(400,
+                       where + ": the body is not a GLB (it must start with the 'glTF' magic)");
+  checkSelfContained(asBytes(bytes), where);
+}
+
+LoadedScene planUpload(std::string_view bytes, const std::string& where, const fs::path& noFilesDir,
+                       const bake::BakeOptions& options) {
+  return planned(
+      [&] {
+        checkSelfContained(asBytes(bytes), where);
+        return std::make_shared<const Scene>(
+            Scene::loadFromMemory(asBytes(bytes), where, noFilesDir));
+      },
+      where, options);
+}
 
 JobInputs::JobInputs(std::optional<SceneRoot> root, fs::path uploadsDir)
     : root_(std::move(root)), uploads_(std::move(uploadsDir)) {
@@ -36,10 +108,7 @@ JobInputs::JobInputs(std::optional<SceneRoot> root, fs::path uploadsDir)
 
 void JobInputs::storeUpload(std::string_view bytes, const std::string& sha,
                             const std::string& where) {
-  if (bytes.size() < 12 || bytes.substr(0, 4) != "glTF")
-    throw RequestError(400,
-                       where + ": the body is not a GLB (it must start with the 'glTF' magic)");
-  checkSelfContained(asBytes(bytes), where);
+  checkUpload(bytes, where);
   const fs::path p = uploads_ / (sha + ".glb");
   std::error_code ec;
   if (!fs::exists(p, ec)) writeFileAtomically(p, asBytes(bytes));
@@ -61,33 +130,20 @@ std::vector<std::string> JobInputs::storedUploads() const {
 }
 
 LoadedScene JobInputs::load(const JobInput& input, const bake::BakeOptions& options) const {
-  LoadedScene loaded;
-  try {
-    if (input.kind == JobInput::Kind::Path) {
-      if (!root_)
-        throw RequestError(403, "this server has no --root, so it bakes uploaded GLB files only");
-      const fs::path real = root_->resolve(input.path);
-      const std::string bytes = readAll(real);
-      root_->checkExternalFiles(asBytes(bytes), real);
-      loaded.scene = std::make_shared<const Scene>(
-          Scene::loadFromMemory(asBytes(bytes), input.displayName, real.parent_path()));
-    } else {
-      const std::string bytes = readAll(uploads_ / (input.upload + ".glb"));
-      checkSelfContained(asBytes(bytes), input.displayName);
-      loaded.scene = std::make_shared<const Scene>(Scene::loadFromMemory(
-          asBytes(bytes), input.displayName, uploads_ / ".no-external-files"));
-    }
-    loaded.plans = bake::planBake(*loaded.scene, options);
-  } catch (const RequestError&) {
-    throw;
-  } catch (const Error& e) {
-    throw RequestError(400, e.what());
-  }
-  if (loaded.plans.empty())
-    throw RequestError(
-        400, input.displayName +
-                 ": nothing to bake: no node carries extras.aofield and no objects were named");
-  return loaded;
+  if (input.kind == JobInput::Kind::Upload)
+    return planUpload(readAll(uploads_ / (input.upload + ".glb")), input.displayName,
+                      uploads_ / ".no-external-files", options);
+  if (!root_)
+    throw RequestError(403, "this server has no --root, so it bakes uploaded GLB files only");
+  return planned(
+      [&] {
+        const fs::path real = root_->resolve(input.path);
+        const std::string bytes = readAll(real);
+        root_->checkExternalFiles(asBytes(bytes), real);
+        return std::make_shared<const Scene>(
+            Scene::loadFromMemory(asBytes(bytes), input.displayName, real.parent_path()));
+      },
+      input.displayName, options);
 }
 
 }  // namespace aof::server

@@ -79,6 +79,8 @@ def main():
                                        "values": {"bufferView": 0, "byteOffset": 0}}
     out("fuzz_scene", "strip_sparse.gltf", json.dumps(strip, separators=(",", ":")).encode())
 
+    server_requests(glb(small), json.dumps(small, separators=(",", ":")).encode())
+
     with tempfile.TemporaryDirectory() as d:
         scene = os.path.join(d, "box.gltf")
         gw.write(scene, small)
@@ -93,6 +95,49 @@ def main():
                              ("g.exr", "fuzz_gbuffer_exr"), ("ao.exr", "fuzz_gbuffer_exr")):
             with open(os.path.join(d, name), "rb") as f:
                 out(target, os.path.basename(name), f.read())
+
+
+def server_requests(box_glb, box_gltf):
+    """fuzz_server_request: HTTP requests against the target's fixture --root (box.glb,
+    sub/box.gltf, sub/ext.gltf, sub/escape.gltf, link.glb, dir.gltf/, notes.txt)."""
+    def post(name, content_type, body, query=""):
+        head = f"POST /v1/bakes{query} HTTP/1.1\r\nHost: localhost\r\nContent-Type: {content_type}\r\n"
+        out("fuzz_server_request", name, head.encode() + f"Content-Length: {len(body)}\r\n\r\n".encode() + body)
+
+    js = "application/json"
+    post("json-box.http", js, b'{"scene":"box.glb","res":[2,2,2],"cube":8,"padding":0.25,"boundary":"max","method":"naive"}')
+    post("json-objects.http", js, b'{"scene":"sub/box.gltf","objects":["Crate","Ground"]}')
+    post("json-external-buffer.http", "application/json; charset=utf-8", b'{"scene":"sub/ext.gltf"}')
+    post("json-escape-buffer.http", js, b'{"scene":"sub/escape.gltf"}')
+    post("json-symlink-out.http", js, b'{"scene":"link.glb"}')
+    post("json-dotdot.http", js, b'{"scene":"sub/../../outside/secret.glb"}')
+    post("json-absolute.http", js, b'{"scene":"$ROOT/sub/box.gltf","method":"raster"}')
+    post("json-absolute-out.http", js, b'{"scene":"$ROOT/../outside/secret.glb"}')
+    post("json-directory.http", js, b'{"scene":"dir.gltf"}')
+    post("json-extension.http", js, b'{"scene":"notes.txt"}')
+    post("json-query.http", js, b'{"scene":"box.glb"}', "?res=1,1,1")
+    post("upload.http", "model/gltf-binary", box_glb, "?object=Crate&res=2,3,4&cube=8&padding=0.1&boundary=none&name=crate.glb")
+    post("upload-octet.http", "application/octet-stream", box_glb, "?method=raycast")
+    post("upload-percent.http", "model/gltf-binary", box_glb, "?object=Cr%61te&name=a%20b+c.glb")
+    post("upload-gltf-text.http", "model/gltf-binary", box_gltf)
+    post("upload-external.http", "model/gltf-binary", glb_with_uri(box_glb, "ext.bin"))
+    post("wrong-type.http", "text/plain", b"hello")
+    for name, line in (("get-job.http", "GET /v1/bakes/0123456789abcdef0123456789abcdef"),
+                       ("get-file.http", "GET /v1/bakes/0123456789abcdef0123456789abcdef/files/Crate.aofield"),
+                       ("get-manifest.http", "GET /v1/bakes/abc/files/manifest.json"),
+                       ("delete-job.http", "DELETE /v1/bakes/%41bc"),
+                       ("list.http", "GET /v1/bakes?limit=5")):
+        out("fuzz_server_request", name, f"{line} HTTP/1.1\r\nHost: localhost\r\n\r\n".encode())
+
+
+def glb_with_uri(box_glb, uri):
+    """The GLB with its buffer pointing at a file instead of the BIN chunk."""
+    (json_len,) = struct.unpack_from("<I", box_glb, 12)
+    doc = json.loads(box_glb[20:20 + json_len])
+    doc["buffers"][0]["uri"] = uri
+    js = json.dumps(doc, separators=(",", ":")).encode()
+    js += b" " * (-len(js) % 4)
+    return struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(js)) + struct.pack("<I4s", len(js), b"JSON") + js
 
 
 if __name__ == "__main__":
