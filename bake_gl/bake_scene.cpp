@@ -52,6 +52,10 @@ std::vector<int> selectedNodes(const Scene& scene, const BakeOptions& options) {
       if ((scene.nodes()[i].field || scene.nodes()[i].decal) && scene.nodes()[i].inScene)
         selected.push_back(static_cast<int>(i));
   }
+  for (int n : selected)
+    if (scene.nodes()[n].field && scene.nodes()[n].decal)
+      throw Error(scene.displayName() + ": node '" + scene.nodes()[n].name +
+                  "' carries both extras.aofield and extras.aodecal; give it one of them");
   return selected;
 }
 

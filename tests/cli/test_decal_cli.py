@@ -142,6 +142,11 @@ class DecalCli(unittest.TestCase):
         self.refused(decal_scene({"res": [64, 64], "plane": "floor", "height": 0.3}), "plane")
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0], "height": 0.3}), "plane")
 
+    def test_field_and_decal_on_one_node(self):
+        doc = decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3})
+        doc["nodes"][0]["extras"]["aofield"] = {"res": [4, 4, 4]}
+        self.refused(doc, "both extras.aofield and extras.aodecal")
+
     def test_bad_decal_options(self):
         scene = self.scene(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3}))
         for flags in (["--decal-method", "magic"], ["--decal-interior", "maybe"], ["--decal-azimuths", "1"],
