@@ -60,6 +60,23 @@ void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::Fra
 
 }  // namespace
 
+namespace {
+
+// The byte size of the OpenEXR attribute types with a fixed size, or -1.
+int fixedAttributeSize(const std::string& type) {
+  static const std::pair<const char*, int> kSizes[] = {
+      {"box2i", 16},       {"box2f", 16},   {"compression", 1}, {"chromaticities", 32}, {"deepImageState", 1},
+      {"double", 8},       {"envmap", 1},   {"float", 4},       {"int", 4},             {"keycode", 28},
+      {"lineOrder", 1},    {"m33f", 36},    {"m33d", 72},       {"m44f", 64},           {"m44d", 128},
+      {"rational", 8},     {"tiledesc", 9}, {"timecode", 8},    {"v2i", 8},             {"v2f", 8},
+      {"v2d", 16},         {"v3i", 12},     {"v3f", 12},        {"v3d", 24}};
+  for (const auto& [name, bytes] : kSizes)
+    if (type == name) return bytes;
+  return -1;
+}
+
+}  // namespace
+
 void checkExrHeader(const std::filesystem::path& path) {
   auto bad = [&](const std::string& what) { return Error(path.string() + ": not a valid EXR file: " + what); };
   std::ifstream in(path, std::ios::binary);
@@ -95,6 +112,12 @@ void checkExrHeader(const std::filesystem::path& path) {
       const int32_t size = static_cast<int32_t>(sz[0] | sz[1] << 8 | sz[2] << 16 | uint32_t{sz[3]} << 24);
       if (size < 0 || static_cast<uint64_t>(size) > fileSize - pos)
         throw bad("attribute '" + name + "' claims " + std::to_string(size) + " bytes, more than the file holds");
+      // OpenEXR 3.1 reads a known fixed-size type's bytes whatever the size field says, so a
+      // wrong size would desynchronise its parse from this one (and let a garbage "size" past
+      // this check: a fuzzer found a 1.6 GB allocation that way).
+      if (const int fixed = fixedAttributeSize(type); fixed >= 0 && size != fixed)
+        throw bad("attribute '" + name + "' of type " + type + " has " + std::to_string(size) + " bytes, not " +
+                  std::to_string(fixed));
       if (name == "dataWindow") {
         if (type != "box2i" || size != 16) throw bad("the data window is not a box2i");
         int32_t v[4];
