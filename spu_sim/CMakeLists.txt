@@ -6,6 +6,7 @@ if(NOT TARGET nlohmann_json::nlohmann_json)
 endif()
 
 add_library(aofield_spu_core STATIC
+  decal_pass.cpp
   dma.cpp
   job_trace.cpp
   kernel_costs.cpp
@@ -41,7 +42,7 @@ gtest_discover_tests(spu_core_tests TEST_PREFIX "spu_core.")
 # The SPU apply engine on top of the core: needs the project's apply library (GBuffer,
 # FieldSet, the Engine interface), so it exists only inside the project.
 if(TARGET aofield_apply)
-  add_library(aofield_spu STATIC frame_memory.cpp spu_engine.cpp)
+  add_library(aofield_spu STATIC decal_frame.cpp frame_memory.cpp spu_engine.cpp)
   target_compile_options(aofield_spu PRIVATE -Wall -Wextra)
   target_link_libraries(aofield_spu PUBLIC aofield_spu_core aofield_apply)
 

@@ -7,6 +7,7 @@
 
 #include "apply/engine.h"
 #include "base/error.h"
+#include "spu_sim/decal_frame.h"
 #include "spu_sim/normal_packing.h"
 
 namespace aof::spu {
@@ -87,6 +88,12 @@ std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& g, const apply::FieldSet
         selfSets.push_back(fields.fields[i].isSelf);
         nodes = std::max(nodes, fields.fields[i].isSelf.size());
     }
+    // The decals' own objects are classes too, after the fields' (decal_frame.h).
+    const std::vector<int> decalOfEntry = decalsInView(fields, camera);
+    for (int i : decalOfEntry) {
+        selfSets.push_back(fields.decals[i].isSelf);
+        nodes = std::max(nodes, fields.decals[i].isSelf.size());
+    }
     frame->classes = receiverClasses(selfSets, nodes);
 
     // ---- G-buffer planes: depth (+inf where no receiver), normal, class; AO out ----------------
@@ -126,6 +133,7 @@ std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& g, const apply::FieldSet
     }
 
     L.fieldCount = static_cast<std::uint32_t>(frame->fieldOfEntry.size());
+    layOutDecals(*frame, fields, decalOfEntry, frame->fieldOfEntry.size(), camera, settings);
     if (L.fieldCount == 0) return frame;
     L.cullTableEa = mm.allocate("field cull table", L.fieldCount * sizeof(FieldCullRecord));
     L.evalTableEa = mm.allocate("field records", L.fieldCount * sizeof(FieldEvalRecord));

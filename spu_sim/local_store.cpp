@@ -43,6 +43,13 @@ LsBuffer LocalStore::allocate(std::string name, std::size_t bytes, std::size_t a
 
 void LocalStore::reset() { used_ = reserve_; }
 
+void LocalStore::release(std::uint32_t mark) {
+    if (mark < reserve_ || mark > used_)
+        throw std::invalid_argument("local store release to " + std::to_string(mark) + " outside [" +
+                                    std::to_string(reserve_) + ", " + std::to_string(used_) + "]");
+    used_ = mark;
+}
+
 bool LocalStore::holds(const LsBuffer& buffer) const {
     return buffer.lsAddress >= reserve_ && std::uint64_t{buffer.lsAddress} + buffer.size <= used_;
 }

@@ -46,6 +46,9 @@ public:
 
     // Frees every allocation (start of a job); the reserve stays.
     void reset();
+    // Frees the allocations made after used() returned `mark` (a pass's scratch buffers, as a
+    // stack); the high-water mark keeps them.
+    void release(std::uint32_t mark);
 
     std::uint32_t capacity() const { return capacity_; }
     std::uint32_t reserve() const { return reserve_; }

@@ -103,5 +103,21 @@ TEST(LocalStore, OnlySixteenOr128ByteAlignment) {
     EXPECT_THROW(ls.allocate("x", 16, 64), std::invalid_argument);
 }
 
+TEST(LocalStore, ReleaseFreesWhatWasAllocatedAfterTheMarkAndKeepsTheHighWater) {
+    LocalStore ls(LocalStoreConfig{4096, 1024});
+    const LsBuffer kept = ls.allocate("kept", 512);
+    const std::uint32_t mark = ls.used();
+    const LsBuffer scratch = ls.allocate("scratch", 2048);
+    EXPECT_THROW(ls.allocate("too much", 1024), LocalStoreOverflow);
+    ls.release(mark);
+    EXPECT_EQ(ls.used(), mark);
+    EXPECT_EQ(ls.highWater(), 1024u + 512u + 2048u);
+    EXPECT_THROW((void)ls.span<std::byte>(scratch), std::out_of_range);
+    EXPECT_NO_THROW((void)ls.span<std::byte>(kept));
+    EXPECT_NO_THROW(ls.allocate("fits again", 2048));
+    EXPECT_THROW(ls.release(ls.used() + 16), std::invalid_argument);
+    EXPECT_THROW(ls.release(512), std::invalid_argument);  // inside the reserve
+}
+
 }  // namespace
 }  // namespace aof::spu

@@ -84,6 +84,11 @@ void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields, c
     if (layout.fieldCount > 0)
         estimates_ = tileEstimates(
             layout, frame_->memory.hostSpan<FieldCullRecord>(layout.cullTableEa).first(layout.fieldCount));
+    if (layout.decals.count > 0) {  // the decals' rectangles weigh in like the fields'
+        const std::vector<std::uint64_t> decals = tileEstimates(
+            layout, frame_->memory.hostSpan<FieldCullRecord>(layout.decals.cullTableEa).first(layout.decals.count));
+        for (std::size_t j = 0; j < decals.size(); ++j) estimates_[j] += decals[j];
+    }
     layout.tileCandidates.clear();
     if (options_.binTiles)
         for (std::uint64_t e : estimates_) layout.tileCandidates.push_back(e > 0);

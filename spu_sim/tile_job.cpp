@@ -500,26 +500,48 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         std::erase_if(survivors, [](const Survivor& s) { return s.blocks.empty(); });
     }
 
+    // ---- AO decals (decal_pass.h), multiplied into the AO product before
+    // the fields take what is left of the store for their texture slots.
+    const DecalPassSummary decals = runDecalPass(
+        mfc, frame, {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)}, view, [&] {
+            if (!prefetchNormals) {  // fetched on demand: a decal reached the tile
+                normals = ls.allocate("normals", inputBytes, 128);
+                classes = ls.allocate("receiver classes", classBytes, 128);
+                const LsBuffer rowLists =
+                    ls.allocate("decal normal DMA lists", 2 * g.height * sizeof(DmaListElement), 16);
+                std::vector<DmaListElement> list;
+                appendNormalAndClassRows(list);
+                getNormalsAndClasses(placeList(ls, rowLists, 0, list), kTagFieldInputs);
+                mfc.waitTags(1u << kTagFieldInputs);
+            }
+            view.normal = ls.span<const std::byte>(normals);
+            view.ids = ls.span<const std::byte>(classes);
+        });
+    summary.decalsSurvived = decals.decalsSurvived;
+    summary.decalBlockBytes = decals.blockBytes;
+    const std::uint32_t decalPeak = decals.lsPeak;  // its scratch is freed: the high-water mark keeps it
+
     // ---- a field survives: the survivors' records (and the normals and classes when they are
     // fetched on demand: a tile with a field then waits for them once, a tile without one
     // never moves them), then the textures.
     if (!survivors.empty()) {
         const std::uint32_t n = static_cast<std::uint32_t>(survivors.size());
-        if (!prefetchNormals) {
+        const bool fetchRows = !prefetchNormals && view.normal.empty();  // not yet for a decal
+        if (fetchRows) {
             normals = ls.allocate("normals", inputBytes, 128);
             classes = ls.allocate("receiver classes", classBytes, 128);
         }
-        const std::uint32_t rowElements = prefetchNormals ? 0 : 2 * g.height;
+        const std::uint32_t rowElements = fetchRows ? 2 * g.height : 0;
         const LsBuffer records = ls.allocate("field records", n * sizeof(FieldEvalRecord), 128);
         const LsBuffer fieldLists =
             ls.allocate("field input DMA lists", (rowElements + n) * sizeof(DmaListElement), 16);
         std::vector<DmaListElement> list;
-        if (!prefetchNormals) appendNormalAndClassRows(list);
+        if (fetchRows) appendNormalAndClassRows(list);
         for (const Survivor& s : survivors)
             list.push_back({static_cast<std::uint32_t>(sizeof(FieldEvalRecord)),
                             lowWord(frame.evalTableEa + Ea{s.entry} * sizeof(FieldEvalRecord))});
         const std::span<const DmaListElement> all = placeList(ls, fieldLists, 0, list);
-        if (!prefetchNormals) getNormalsAndClasses(all, kTagFieldInputs);
+        if (fetchRows) getNormalsAndClasses(all, kTagFieldInputs);
         mfc.getl(records, 0, highWord(frame.evalTableEa), all.subspan(rowElements), kTagFieldInputs, "field records");
         mfc.waitTags(1u << kTagFieldInputs);
         view.normal = ls.span<const std::byte>(normals);
@@ -606,25 +628,6 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         }
     }
 
-    // ---- AO decals (decal_pass.h), multiplied into the AO product after the fields.
-    const DecalPassSummary decals = runDecalPass(
-        mfc, frame, {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)}, view, [&] {
-            if (!prefetchNormals) {  // no field survived: they are not here yet
-                normals = ls.allocate("normals", inputBytes, 128);
-                classes = ls.allocate("receiver classes", classBytes, 128);
-                const LsBuffer rowLists =
-                    ls.allocate("decal normal DMA lists", 2 * g.height * sizeof(DmaListElement), 16);
-                std::vector<DmaListElement> list;
-                appendNormalAndClassRows(list);
-                getNormalsAndClasses(placeList(ls, rowLists, 0, list), kTagFieldInputs);
-                mfc.waitTags(1u << kTagFieldInputs);
-            }
-            view.normal = ls.span<const std::byte>(normals);
-            view.ids = ls.span<const std::byte>(classes);
-        });
-    summary.decalsSurvived = decals.decalsSurvived;
-    summary.decalBlockBytes = decals.blockBytes;
-
     if (summary.texturePieces > 0 || decals.decalsApplied > 0) {
         segment(
             "pack AO bytes", [&] { packPass(m, view); },
@@ -636,7 +639,7 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     }
 
     putAoBytes(mfc, frame, g, aoBytes);
-    summary.lsHighWater = ls.used();
+    summary.lsHighWater = std::max(ls.used(), decalPeak);
     return summary;
 }
 
