@@ -283,6 +283,12 @@ class BadRequests(ServerTest):
                 contains="unknown query parameter")
         refused(400, "POST", upload_path(res=(4, 4)), raw=external, content_type="model/gltf-binary", contains="'res'")
         refused(400, "POST", "/v1/bakes?cube=8", {"scene": "ok.gltf"}, contains="query parameters")
+        # bytes that are not UTF-8 (percent-decoded): a JSON refusal, and nothing left behind (the
+        # queue below still takes its one job)
+        glb = "model/gltf-binary"
+        refused(400, "POST", "/v1/bakes?name=%FF.glb", raw=external, content_type=glb, contains="UTF-8")
+        refused(400, "POST", "/v1/bakes?object=Sphere%C3", raw=external, content_type=glb, contains="UTF-8")
+        refused(400, "POST", "/v1/bakes?%FF=1", raw=external, content_type=glb, contains="unknown query parameter")
         slow = open_slow_upload(srv.port)
         try:
             deadline = time.time() + 10
@@ -301,6 +307,8 @@ class BadRequests(ServerTest):
         # unknown ids and endpoints, files of unfinished jobs, cancelling finished ones
         refused(404, "GET", "/v1/bakes/0123456789abcdef0123456789abcdef", contains="no job")
         refused(404, "GET", "/v1/nothing-here", contains="no such endpoint")
+        refused(404, "GET", "/v1/bakes/%FF%FE", contains="no job")
+        refused(404, "GET", "/v1/nothing-%FF", contains="no such endpoint")
         refused(409, "GET", "/v1/bakes/%s/files/Sphere.aofield" % first["id"], contains="cancelled")
         refused(409, "DELETE", "/v1/bakes/" + first["id"], contains="already cancelled")
 
