@@ -77,7 +77,7 @@ class Shards(unittest.TestCase):
         self.assertEqual(sorted(counts), [1, 2, 2])  # dealt evenly
         r = self.merge(*dirs)
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertIn("merged 3 shard(s): 5 field(s)", r.stdout)
+        self.assertIn("merged 3 shard(s): 5 object(s)", r.stdout)
         self.assert_equals_whole(os.path.join(self.dir, "merged"))
         # the deal is deterministic: a second run of a shard gives the same share
         again = self.shard(2, 3, os.path.join(self.dir, "again"))

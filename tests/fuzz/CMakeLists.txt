@@ -4,7 +4,7 @@
 #    (scripts/test --fuzz SECONDS);
 #  - otherwise: replay_<target> executables (the same code with a plain main) that the normal
 #    and sanitized suites run on the seed corpora and on every crash found (regressions/).
-set(AOFIELD_FUZZ_TARGETS fuzz_scene fuzz_runtime_field fuzz_field_exr fuzz_gbuffer_exr)
+set(AOFIELD_FUZZ_TARGETS fuzz_scene fuzz_runtime_field fuzz_field_exr fuzz_gbuffer_exr fuzz_runtime_decal fuzz_decal_exr)
 foreach(t ${AOFIELD_FUZZ_TARGETS})
   if(AOFIELD_FUZZ)
     add_executable(${t} ${t}.cpp)
