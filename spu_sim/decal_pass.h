@@ -1,8 +1,11 @@
 // AO decals in a tile job (docs/spu-engine.md, "Decals"): the decals that reach the tile are
 // culled against its frustum and depth bounds, the DXT5 blocks its receivers touch come in
 // by DMA, are decoded in the local store, and each decal's occlusion is multiplied into the
-// AO product, as apply/decal_eval.cpp states it. The kernels run 4 pixels at a time on the
-// CountingMachine in every engine mode, so their cycles are always counted.
+// AO product, as apply/decal_eval.cpp states it. Like the fields, a decal is culled again per
+// culling block (kBlockRows rows of one iteration) against each block's frustum and depth
+// range, and the evaluate pass runs only over the blocks where the touched-texels pass found a
+// receiver the decal covers. The kernels run an iteration (16 pixels) at a time, unrolled
+// kUnroll times on the CountingMachine in every engine mode, so their cycles are always counted.
 #pragma once
 
 #include <cstdint>
