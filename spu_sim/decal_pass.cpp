@@ -500,6 +500,9 @@ DecalPassSummary runDecalPass(Mfc& mfc, const FrameLayout& frame, const DecalTil
       survivors.push_back({e, range, {}});
     }
   });
+  for (const Survivor& s : survivors)
+    summary.rectanglePixels +=
+        std::uint64_t{s.range.rows()} * s.range.iterations() * kIterationPixels;
   if (!survivors.empty()) cullPerBlock(b, unrolled, mfc, tile, view, tableBytes, survivors);
   summary.decalsSurvived = static_cast<std::uint32_t>(survivors.size());
   summary.lsPeak = ls.used();
@@ -537,6 +540,8 @@ DecalPassSummary runDecalPass(Mfc& mfc, const FrameLayout& frame, const DecalTil
       touched = touchedTexels(unrolled, *constants, view, survivors[s].blocks);
     });
     if (!touched.any) continue;
+    for (const PassRange& r : touched.blocks)
+      summary.pixelsEvaluated += std::uint64_t{r.rows()} * r.iterations() * kIterationPixels;
     // Scratch for this decal, freed when it is done: one slot for the largest window.
     const std::uint32_t mark = ls.used();
     const std::uint32_t free = ls.capacity() - ls.used();

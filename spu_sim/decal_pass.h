@@ -28,7 +28,10 @@ struct DecalPassSummary {
   std::uint32_t blocksFetched = 0;
   std::uint64_t blockBytes = 0;  // DXT5 blocks moved
   std::uint32_t windows = 0;     // pieces of decals fetched, decoded and evaluated
-  std::uint32_t lsPeak = 0;      // local store in use at the pass's fullest, reserve included
+  // Pixels (16 per iteration) in the tile-culled decals' rectangles, and those of the blocks
+  // the evaluate passes ran over (per decal, not per window).
+  std::uint64_t rectanglePixels = 0, pixelsEvaluated = 0;
+  std::uint32_t lsPeak = 0;  // local store in use at the pass's fullest, reserve included
 };
 
 // Runs the decals of one tile. `fetchNormals` is called (once, before any decal pass reads

@@ -519,6 +519,8 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         });
     summary.decalsSurvived = decals.decalsSurvived;
     summary.decalBlockBytes = decals.blockBytes;
+    summary.decalRectanglePixels = decals.rectanglePixels;
+    summary.decalPixelsEvaluated = decals.pixelsEvaluated;
     const std::uint32_t decalPeak = decals.lsPeak;  // its scratch is freed: the high-water mark keeps it
 
     // ---- a field survives: the survivors' records (and the normals and classes when they are

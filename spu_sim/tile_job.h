@@ -56,6 +56,7 @@ struct TileJobSummary {
                                                        // evaluate passes ran, over all pieces
     std::uint32_t decalsSurvived = 0;   // decals culled in and evaluated (decal_pass.h)
     std::uint64_t decalBlockBytes = 0;  // DXT5 decal blocks fetched
+    std::uint64_t decalRectanglePixels = 0, decalPixelsEvaluated = 0;  // DecalPassSummary
     std::uint32_t lsHighWater = 0;                     // reserve included
 };
 

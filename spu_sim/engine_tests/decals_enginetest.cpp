@@ -81,6 +81,28 @@ TEST(SpuDecals, MatchesTheReferenceOnTheStreet) {
   expectMatchesReferenceWithDecals("street");
 }
 
+// Per-block culling: on the street the decal passes run over fewer pixels than the decals'
+// rectangles in the tiles they survive (the result is checked above for every tile size).
+TEST(SpuDecals, TheEvaluatePassRunsOnlyOverTheBlocksTheDecalsCover) {
+  const test::BakedScene& baked = bakedScene("street");
+  const GBuffer g = test::renderGBuffer(baked, "StreetView", 480, 270);
+  const apply::FieldSet fields =
+      apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+  SpuEngineOptions o;
+  auto engine = makeSpuEngine(o);
+  engine->prepare(g, fields, apply::ApplySettings{});
+  EXPECT_LE(difference(test::referenceAo(g, fields, apply::ApplySettings{}), engine->run()).worst,
+            2.0 / 255);
+  std::uint64_t rectangle = 0, evaluated = 0;
+  for (const SpuJobStats& j : engine->stats().jobs) {
+    rectangle += j.tile.decalRectanglePixels;
+    evaluated += j.tile.decalPixelsEvaluated;
+    EXPECT_LE(j.tile.decalPixelsEvaluated, j.tile.decalRectanglePixels);
+  }
+  EXPECT_GT(evaluated, 0u);
+  EXPECT_LT(evaluated, rectangle * 3 / 4);
+}
+
 // A store too small for a decal's touched blocks: they come in windows, and the result holds.
 TEST(SpuDecals, DecalsAreFetchedInWindowsWhenTheStoreIsSmall) {
   const test::BakedScene& baked = bakedScene("street");
