@@ -76,33 +76,7 @@ void layOutDecals(FrameMemory& frame, const apply::FieldSet& fields,
     std::memcpy(mm.hostBytes(blocksEa).data(), blocks.data(), blocks.size());
 
     FieldCullRecord& c = cull[e];
-    c = FieldCullRecord{};
-    const std::array<glm::dvec3, 8> corners = regionCorners(d, camera);
-    bool behind = false;
-    double px0 = 1e300, px1 = -1e300, py0 = 1e300, py1 = -1e300;
-    for (int i = 0; i < 8; ++i) {
-      c.cornerX[i] = static_cast<float>(corners[i].x);
-      c.cornerY[i] = static_cast<float>(corners[i].y);
-      c.cornerZ[i] = static_cast<float>(corners[i].z);
-      const double depth = -corners[i].z;
-      if (depth <= 1e-6) {
-        behind = true;
-        continue;
-      }
-      const double px = (corners[i].x / depth - L.rayBiasX) / L.rayScaleX;
-      const double py = (corners[i].y / depth - L.rayBiasY) / L.rayScaleY;
-      px0 = std::min(px0, px), px1 = std::max(px1, px);
-      py0 = std::min(py0, py), py1 = std::max(py1, py);
-    }
-    auto clampPixel = [](double v, std::uint32_t size) {
-      return static_cast<std::int32_t>(std::clamp(v, 0.0, static_cast<double>(size)));
-    };
-    c.screenX0 = behind ? 0 : clampPixel(std::floor(px0) - 1, L.width);
-    c.screenX1 =
-        behind ? static_cast<std::int32_t>(L.width) : clampPixel(std::ceil(px1) + 2, L.width);
-    c.screenY0 = behind ? 0 : clampPixel(std::floor(py0) - 1, L.height);
-    c.screenY1 =
-        behind ? static_cast<std::int32_t>(L.height) : clampPixel(std::ceil(py1) + 2, L.height);
+    c = screenCullRecord(regionCorners(d, camera), L);
     c.textureEa = blocksEa;
     c.textureBytes = static_cast<std::uint32_t>(blocks.size());
     c.field = static_cast<std::uint32_t>(decalOfEntry[e]);

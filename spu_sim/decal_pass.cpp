@@ -44,21 +44,6 @@ void appendChunks(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes) 
   }
 }
 
-// The rows and 16-pixel iterations of the tile inside a screen rectangle; empty when none.
-PassRange passRange(const FieldCullRecord& r, const DecalTile& g) {
-  const std::int64_t x0 = std::max<std::int64_t>(r.screenX0, g.x0),
-                     x1 = std::min<std::int64_t>(r.screenX1, g.x0 + g.width);
-  const std::int64_t y0 = std::max<std::int64_t>(r.screenY0, g.y0),
-                     y1 = std::min<std::int64_t>(r.screenY1, g.y0 + g.height);
-  PassRange range;
-  if (x0 >= x1 || y0 >= y1) return range;
-  range.rowBegin = static_cast<std::uint32_t>(y0 - g.y0);
-  range.rowEnd = static_cast<std::uint32_t>(y1 - g.y0);
-  range.iterationBegin = static_cast<std::uint32_t>(x0 - g.x0) / kIterationPixels;
-  range.iterationEnd = ceilDiv(static_cast<std::uint32_t>(x1 - g.x0), kIterationPixels);
-  return range;
-}
-
 // The decal's record in registers, shared by the copies of the unrolled loop (M is an
 // Unrolled machine: one copy per group of 4 pixels of an iteration).
 template <class M>

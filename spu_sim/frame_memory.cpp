@@ -49,6 +49,36 @@ bool fieldCanTouchView(const apply::FieldInstance& field, const Camera& camera) 
     return true;
 }
 
+FieldCullRecord screenCullRecord(const std::array<glm::dvec3, 8>& corners, const FrameLayout& L) {
+    FieldCullRecord c{};
+    bool behind = false;
+    double px0 = 1e300, px1 = -1e300, py0 = 1e300, py1 = -1e300;
+    for (int i = 0; i < 8; ++i) {
+        c.cornerX[i] = static_cast<float>(corners[i].x);
+        c.cornerY[i] = static_cast<float>(corners[i].y);
+        c.cornerZ[i] = static_cast<float>(corners[i].z);
+        const double d = -corners[i].z;
+        if (d <= 1e-6) {
+            behind = true;
+            continue;
+        }
+        // Pixel coordinates whose centre ray passes through the corner.
+        const double px = (corners[i].x / d - L.rayBiasX) / L.rayScaleX;
+        const double py = (corners[i].y / d - L.rayBiasY) / L.rayScaleY;
+        px0 = std::min(px0, px), px1 = std::max(px1, px);
+        py0 = std::min(py0, py), py1 = std::max(py1, py);
+    }
+    auto clampPixel = [](double v, std::uint32_t size) {
+        return static_cast<std::int32_t>(std::clamp(v, 0.0, static_cast<double>(size)));
+    };
+    const std::uint32_t w = L.width, h = L.height;
+    c.screenX0 = behind ? 0 : clampPixel(std::floor(px0) - 1, w);
+    c.screenX1 = behind ? static_cast<std::int32_t>(w) : clampPixel(std::ceil(px1) + 2, w);
+    c.screenY0 = behind ? 0 : clampPixel(std::floor(py0) - 1, h);
+    c.screenY1 = behind ? static_cast<std::int32_t>(h) : clampPixel(std::ceil(py1) + 2, h);
+    return c;
+}
+
 std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& g, const apply::FieldSet& fields,
                                          const apply::ApplySettings& settings, std::uint32_t tile) {
     if (tile < 8 || tile > 256 || tile % 4 != 0)
@@ -142,32 +172,7 @@ std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& g, const apply::FieldSet
     for (std::uint32_t e = 0; e < L.fieldCount; ++e) {
         const apply::FieldInstance& f = fields.fields[frame->fieldOfEntry[e]];
         FieldCullRecord& c = cull[e];
-        c = FieldCullRecord{};
-        const std::array<glm::dvec3, 8> corners = cameraCorners(f, camera);
-        bool behind = false;
-        double px0 = 1e300, px1 = -1e300, py0 = 1e300, py1 = -1e300;
-        for (int i = 0; i < 8; ++i) {
-            c.cornerX[i] = static_cast<float>(corners[i].x);
-            c.cornerY[i] = static_cast<float>(corners[i].y);
-            c.cornerZ[i] = static_cast<float>(corners[i].z);
-            const double d = -corners[i].z;
-            if (d <= 1e-6) {
-                behind = true;
-                continue;
-            }
-            // Pixel coordinates whose centre ray passes through the corner.
-            const double px = (corners[i].x / d - L.rayBiasX) / L.rayScaleX;
-            const double py = (corners[i].y / d - L.rayBiasY) / L.rayScaleY;
-            px0 = std::min(px0, px), px1 = std::max(px1, px);
-            py0 = std::min(py0, py), py1 = std::max(py1, py);
-        }
-        auto clampPixel = [](double v, std::uint32_t size) {
-            return static_cast<std::int32_t>(std::clamp(v, 0.0, static_cast<double>(size)));
-        };
-        c.screenX0 = behind ? 0 : clampPixel(std::floor(px0) - 1, w);
-        c.screenX1 = behind ? static_cast<std::int32_t>(w) : clampPixel(std::ceil(px1) + 2, w);
-        c.screenY0 = behind ? 0 : clampPixel(std::floor(py0) - 1, h);
-        c.screenY1 = behind ? static_cast<std::int32_t>(h) : clampPixel(std::ceil(py1) + 2, h);
+        c = screenCullRecord(cameraCorners(f, camera), L);
         c.textureEa = frame->textureEa[frame->fieldOfEntry[e]];
         c.textureBytes = static_cast<std::uint32_t>(f.rgba8.texels.size());
         c.field = static_cast<std::uint32_t>(frame->fieldOfEntry[e]);

@@ -4,6 +4,7 @@
 // and the field table of the fields that can touch the view.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,6 +31,11 @@ struct FrameMemory {
 // Throws aof::Error for a field that is not RGBA8 and std::invalid_argument for a bad tile.
 std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& gbuffer, const apply::FieldSet& fields,
                                          const apply::ApplySettings& settings, std::uint32_t tile);
+
+// The cull record of a box given by its 8 camera-space corners: the corners, and the screen
+// rectangle of the pixels whose centre rays can meet it (the whole screen when a corner lies
+// behind the eye).  Fields and decals alike.
+FieldCullRecord screenCullRecord(const std::array<glm::dvec3, 8>& cameraCorners, const FrameLayout& layout);
 
 // Camera-space bounds culling at prepare: false when the field's box cannot touch any
 // pixel's view ray in front of the eye.

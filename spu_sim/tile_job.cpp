@@ -118,21 +118,6 @@ TileFrustum tileFrustum(const FrameLayout& f, const TileGeometry& g, const Depth
     return t;
 }
 
-// The rows and iterations of the tile inside a field's screen rectangle; empty when none.
-PassRange passRange(const FieldCullRecord& r, const TileGeometry& g) {
-    const std::int64_t x0 = std::max<std::int64_t>(r.screenX0, g.x0),
-                       x1 = std::min<std::int64_t>(r.screenX1, g.x0 + g.width);
-    const std::int64_t y0 = std::max<std::int64_t>(r.screenY0, g.y0),
-                       y1 = std::min<std::int64_t>(r.screenY1, g.y0 + g.height);
-    PassRange range;
-    if (x0 >= x1 || y0 >= y1) return range;
-    range.rowBegin = static_cast<std::uint32_t>(y0 - g.y0);
-    range.rowEnd = static_cast<std::uint32_t>(y1 - g.y0);
-    range.iterationBegin = static_cast<std::uint32_t>(x0 - g.x0) / kIterationPixels;
-    range.iterationEnd = ceilDiv(static_cast<std::uint32_t>(x1 - g.x0), kIterationPixels);
-    return range;
-}
-
 struct Survivor {
     std::uint32_t entry;  // in the table
     PassRange range;

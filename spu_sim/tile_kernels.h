@@ -59,6 +59,24 @@ struct PassRange {
     std::uint32_t iterations() const { return iterationEnd - iterationBegin; }
 };
 
+// The rows and iterations of a tile (anything with x0, y0, width, height in pixels) inside a
+// cull record's screen rectangle; empty when none.  Fields and decals alike.
+template <class Tile>
+PassRange passRange(const FieldCullRecord& r, const Tile& g) {
+    const std::int64_t x0 = std::max<std::int64_t>(r.screenX0, g.x0),
+                       x1 = std::min<std::int64_t>(r.screenX1, g.x0 + g.width);
+    const std::int64_t y0 = std::max<std::int64_t>(r.screenY0, g.y0),
+                       y1 = std::min<std::int64_t>(r.screenY1, g.y0 + g.height);
+    PassRange range;
+    if (x0 >= x1 || y0 >= y1) return range;
+    range.rowBegin = static_cast<std::uint32_t>(y0 - g.y0);
+    range.rowEnd = static_cast<std::uint32_t>(y1 - g.y0);
+    range.iterationBegin = static_cast<std::uint32_t>(x0 - g.x0) / kIterationPixels;
+    const std::uint32_t span = static_cast<std::uint32_t>(x1 - g.x0);
+    range.iterationEnd = (span + kIterationPixels - 1) / kIterationPixels;
+    return range;
+}
+
 // The part of a field's texture in the local store: slices [z0, z1], rows [y0, y1] of each,
 // full rows of x. A pixel belongs to this window when its lower trilinear corner lies in
 // [ownY0, ownY1] x [ownZ0, ownZ1]; windows overlap by one row and slice, so the upper
