@@ -1,6 +1,8 @@
 // An apply engine turns a G-buffer and a set of fields into an AO image.  prepare() does
 // the per-frame set-up a renderer would already have done (uploads); run() is the apply
-// itself, what `--bench` times.
+// itself, what `--bench` times. run(out) writes into out and reuses its storage, as a renderer
+// reuses its AO target frame after frame, so that repeated applies time the apply and not the
+// allocation of fresh pages for the image.
 #pragma once
 
 #include <memory>
@@ -18,7 +20,12 @@ class Engine {
   virtual ~Engine() = default;
   virtual std::string_view name() const = 0;
   virtual void prepare(const GBuffer& gbuffer, const FieldSet& fields, const ApplySettings& settings) = 0;
-  virtual AoImage run() = 0;
+  virtual void run(AoImage& out) = 0;
+  AoImage run() {
+    AoImage out;
+    run(out);
+    return out;
+  }
 };
 
 // The plain scalar loop over pixels and fields: the oracle for every faster path.

@@ -130,7 +130,8 @@ class GlEngine final : public Engine {
     gl::checkError(gl_, "gl engine prepare");
   }
 
-  AoImage run() override {
+  using Engine::run;
+  void run(AoImage& out) override {
     const GBuffer& g = *gbuffer_;
     const int w = g.width(), h = g.height();
     gl_.BindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
@@ -185,11 +186,11 @@ class GlEngine final : public Engine {
     }
     gl_.Disable(GL_BLEND);
     gl_.Disable(GL_CULL_FACE);
-    std::vector<float> rgba(static_cast<size_t>(w) * h * 4);
+    std::vector<float>& rgba = readBack_;
+    rgba.resize(static_cast<size_t>(w) * h * 4);
     gl_.PixelStorei(GL_PACK_ALIGNMENT, 4);
     gl_.ReadPixels(0, 0, w, h, GL_RGBA, GL_FLOAT, rgba.data());
     gl::checkError(gl_, "gl engine apply");
-    AoImage out;
     out.width = w;
     out.height = h;
     out.ao.assign(g.pixels(), 1.0f);
@@ -202,7 +203,7 @@ class GlEngine final : public Engine {
         out.ao[i] = rgba[(static_cast<size_t>(h - 1 - y) * w + x) * 4];
         out.valid[i] = 1.0f;
       }
-    return out;
+    out.stdErr.clear();
   }
 
  private:
@@ -266,6 +267,7 @@ class GlEngine final : public Engine {
   gl::Buffer boxes_;
   gl::VertexArray vao_;
   std::vector<FieldResources> resources_, decalResources_;
+  std::vector<float> readBack_;  // the RGBA float target, kept from run to run
 };
 
 }  // namespace

@@ -26,9 +26,9 @@ class ReferenceEngine final : public Engine {
     settings_ = s;
   }
 
-  AoImage run() override {
+  using Engine::run;
+  void run(AoImage& out) override {
     const GBuffer& g = *gbuffer_;
-    AoImage out;
     out.width = g.width();
     out.height = g.height();
     out.ao.assign(g.pixels(), 1.0f);
@@ -51,7 +51,7 @@ class ReferenceEngine final : public Engine {
         out.ao[i] = static_cast<float>(ao);
         out.valid[i] = 1.0f;
       }
-    return out;
+    out.stdErr.clear();
   }
 
  private:

@@ -123,7 +123,7 @@ Action addApplyCommand(CLI::App& app) {
       std::vector<double> ms;
       for (int i = 0; i < a->bench; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
-        ao = engine->run();
+        engine->run(ao);
         ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       }
       std::vector<double> sorted = ms;

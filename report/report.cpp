@@ -220,7 +220,7 @@ class Sweep {
     std::vector<double> ms;
     for (int i = 0; i < 3; ++i) {
       const auto start = Clock::now();
-      ao = engine->run();
+      engine->run(ao);
       ms.push_back(secondsSince(start) * 1e3);
     }
     std::sort(ms.begin(), ms.end());

@@ -71,6 +71,7 @@ SpuEngine::SpuEngine(SpuEngineOptions options) : options_(options) {
 
 void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields, const apply::ApplySettings& settings) {
     gbuffer_ = &gbuffer;
+    hostSpus_.clear();  // their MFCs point into the frame being replaced
     fieldsLoaded_ = fields.fields.size();
     frame_ = layOutFrame(gbuffer, fields, settings, options_.tile);
     frame_->layout.prefetchNormals = options_.prefetchNormals;
@@ -96,7 +97,7 @@ void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields, c
     if (!options_.countCycles && (!costs_ || costs_->model != model)) costs_ = KernelCosts::calibrate(model);
 }
 
-AoImage SpuEngine::run() {
+void SpuEngine::run(AoImage& out) {
     if (!frame_) throw std::logic_error("SpuEngine::run before prepare");
     const FrameLayout& layout = frame_->layout;
     const std::uint32_t jobs = layout.jobCount();
@@ -108,11 +109,15 @@ AoImage SpuEngine::run() {
     const LocalStoreConfig store{options_.lsKib * kKiB, options_.reserveKib * kKiB};
     const KernelCosts* costs = costs_ ? &*costs_ : nullptr;
 
-    auto worker = [&] {
-        LocalStore ls(store);
-        Mfc mfc(ls, frame_->memory);
-        NativeMachine native;
-        CountingMachine counting;
+    std::uint32_t threads = options_.hostThreads;
+    if (threads == 0) threads = std::min(options_.spus, std::max(1u, std::thread::hardware_concurrency()));
+    threads = std::max(1u, std::min(threads, jobs));
+    while (hostSpus_.size() < threads) hostSpus_.push_back(std::make_unique<Spu>(store, frame_->memory));
+
+    auto worker = [&](Spu& spu) {
+        Mfc& mfc = spu.mfc;
+        NativeMachine& native = spu.native;
+        CountingMachine& counting = spu.counting;
         for (std::uint32_t j; !failed && (j = next++) < jobs;) {
             const std::string label =
                 "tile (" + std::to_string(j % layout.tilesX()) + "," + std::to_string(j / layout.tilesX()) + ")";
@@ -134,13 +139,10 @@ AoImage SpuEngine::run() {
             }
         }
     };
-    std::uint32_t threads = options_.hostThreads;
-    if (threads == 0) threads = std::min(options_.spus, std::max(1u, std::thread::hardware_concurrency()));
-    threads = std::max(1u, std::min(threads, jobs));
     {
         std::vector<std::jthread> pool;
-        for (std::uint32_t t = 1; t < threads; ++t) pool.emplace_back(worker);
-        worker();
+        for (std::uint32_t t = 1; t < threads; ++t) pool.emplace_back(worker, std::ref(*hostSpus_[t]));
+        worker(*hostSpus_[0]);
     }
     for (const std::exception_ptr& e : errors)
         if (e) std::rethrow_exception(e);
@@ -150,11 +152,11 @@ AoImage SpuEngine::run() {
     replayed_ = false;
 
     const GBuffer& g = *gbuffer_;
-    AoImage out;
     out.width = g.width();
     out.height = g.height();
     out.ao.resize(g.pixels());
     out.valid = valid_;
+    out.stdErr.clear();
     const std::span<const std::byte> ao = frame_->memory.hostBytes(layout.aoEa);
     for (int y = 0; y < g.height(); ++y) {
         const std::size_t row = g.index(0, y);
@@ -163,7 +165,6 @@ AoImage SpuEngine::run() {
             out.ao[row + x] = valid_[row + x] != 0.0f ? byte / 255.0f : 1.0f;
         }
     }
-    return out;
 }
 
 void SpuEngine::replay() const {

@@ -10,8 +10,12 @@
 #include <vector>
 
 #include "apply/engine.h"
+#include "spu_sim/dma.h"
 #include "spu_sim/frame_memory.h"
 #include "spu_sim/kernel_costs.h"
+#include "spu_sim/local_store.h"
+#include "spu_sim/simd_counting.h"
+#include "spu_sim/simd_native.h"
 #include "spu_sim/spu_stats.h"
 #include "spu_sim/timeline.h"
 #include "spu_sim/timing.h"
@@ -53,7 +57,8 @@ public:
     // Throws aof::Error for fields that are not RGBA8.
     void prepare(const GBuffer& gbuffer, const apply::FieldSet& fields, const apply::ApplySettings& settings) override;
     // Throws LocalStoreOverflow (naming the tile and the buffer) when a job does not fit.
-    AoImage run() override;
+    using apply::Engine::run;
+    void run(AoImage& out) override;
 
     const SpuEngineOptions& options() const { return options_; }
     // Of the last run (jobs in tile order; the timeline's jobs are in the order taken).
@@ -81,6 +86,17 @@ private:
     std::vector<float> valid_;  // per pixel: 1 where the reference's receiverAt holds  // per job,
                                 // the PPU's estimate (pixel-field rectangles)
     void replay() const;
+
+    // A host thread's simulated SPU: its local store and MFC live from run to run, as an
+    // SPU's do from frame to frame (made by the first run after a prepare).
+    struct Spu {
+        Spu(const LocalStoreConfig& store, MainMemory& memory) : ls(store), mfc(ls, memory) {}
+        LocalStore ls;
+        Mfc mfc;
+        NativeMachine native;
+        CountingMachine counting;
+    };
+    std::vector<std::unique_ptr<Spu>> hostSpus_;
 
     std::vector<JobTrace> traces_;
     std::vector<TileJobSummary> summaries_;
