@@ -1,6 +1,7 @@
 #include "spu_sim/spu_engine.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <exception>
 #include <numeric>
@@ -158,12 +159,15 @@ void SpuEngine::run(AoImage& out) {
     out.valid = valid_;
     out.stdErr.clear();
     const std::span<const std::byte> ao = frame_->memory.hostBytes(layout.aoEa);
+    std::array<float, 256> unorm{};
+    for (unsigned b = 0; b < 256; ++b) unorm[b] = static_cast<float>(b) / 255.0f;
     for (int y = 0; y < g.height(); ++y) {
         const std::size_t row = g.index(0, y);
-        for (int x = 0; x < g.width(); ++x) {
-            const float byte = static_cast<float>(std::to_integer<unsigned>(ao[std::size_t(y) * layout.aoPitch + x]));
-            out.ao[row + x] = valid_[row + x] != 0.0f ? byte / 255.0f : 1.0f;
-        }
+        const std::byte* bytes = ao.data() + std::size_t(y) * layout.aoPitch;
+        float* dst = out.ao.data() + row;
+        const float* valid = valid_.data() + row;
+        for (int x = 0; x < g.width(); ++x)
+            dst[x] = valid[x] != 0.0f ? unorm[std::to_integer<unsigned>(bytes[x])] : 1.0f;
     }
 }
 
