@@ -2,8 +2,8 @@
 //   bake_bench peak [--gl egl|osmesa] [--cube N] [--seconds S]
 //     the rasteriser's throughput on plain instanced triangles of the bake's size
 //   bake_bench voxels SCENE [--object NAME]... [--res X,Y,Z] [--cube N] [--gl B] [--threads N]
-//                     [--methods M[:lod=E][:refine=T][:cube=N],...] [--lod-error E] [--truth-cube
-//                     N]
+//                     [--methods M[:lod=E][:refine=T][:cube=N][:cull=0],...] [--lod-error E]
+//                     [--truth-cube N]
 //     each method through bakeField over the scene's fields: voxels/s, the error in A against
 //     a high-sample truth (raycast at --truth-cube), and the raster method's triangles/s
 #include <chrono>
@@ -216,12 +216,15 @@ int voxels(const Args& a) {
   }
   std::printf("%zu object(s), %zu triangles; truth: raycast cube %d\n", plans.size(), triangles,
               a.truthCube);
-  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s %9s %12s\n", "method", "voxels", "rendered",
-              "seconds", "voxels/s", "MAE(A)", "max|dA|", "Mtri/s", "CPU_s", "voxels/CPU_s");
+  // tri/voxel: (triangle, face) pairs submitted per rendered voxel; backcull: the share of
+  // rendered voxels outside every closed component (their back faces culled).
+  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s %9s %12s %10s %8s\n", "method", "voxels",
+              "rendered", "seconds", "voxels/s", "MAE(A)", "max|dA|", "Mtri/s", "CPU_s",
+              "voxels/CPU_s", "tri/voxel", "backcull");
   // Objects outer, methods inner: on a shared machine the load drifts, and the methods'
   // ratios should see the same load.
   struct Tally {
-    size_t voxels = 0, rendered = 0, submitted = 0;
+    size_t voxels = 0, rendered = 0, submitted = 0, culling = 0;
     double seconds = 0.0, cpu = 0.0, errorSum = 0.0, errorMax = 0.0;
   };
   std::vector<Tally> tally(a.methods.size());
@@ -229,7 +232,7 @@ int voxels(const Args& a) {
     const ObjectPlan& p = plans[i];
     for (size_t m = 0; m < a.methods.size(); ++m) {
       FieldBakeRequest req{.object = &p.geometry, .res = p.res, .box = p.box, .cube = p.cube};
-      // LABEL: METHOD[:lod=E][:refine=T][:cube=N]
+      // LABEL: METHOD[:lod=E][:refine=T][:cube=N][:cull=0]
       const std::string& label = a.methods[m];
       req.method = parseMethod(label.substr(0, label.find(':'))).value_or(Method::Raster);
       req.lodErrorTexels = a.lodError;
@@ -241,6 +244,8 @@ int voxels(const Args& a) {
           req.refineTolerance = std::stod(opt.substr(7));
         else if (opt.rfind("cube=", 0) == 0)
           req.cube = std::stoi(opt.substr(5));
+        else if (opt == "cull=0")
+          req.cullBackFaces = false;
         else
           throw Error("unknown method option " + opt);
       }
@@ -251,6 +256,7 @@ int voxels(const Args& a) {
       t.voxels += r.field.voxelCount();
       t.rendered += r.renderedVoxels;
       t.submitted += r.raster.trianglesSubmitted;
+      t.culling += r.raster.voxelsCullingBackFaces;
       t.seconds += r.seconds;
       if (i < truth.size())
         for (size_t v = 0; v < r.field.voxelCount(); ++v) {
@@ -262,10 +268,12 @@ int voxels(const Args& a) {
   }
   for (size_t m = 0; m < a.methods.size(); ++m) {
     const Tally& t = tally[m];
-    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f %9.3f %12.0f\n",
+    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f %9.3f %12.0f %10.0f %8.2f\n",
                 a.methods[m].c_str(), t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
                 truth.empty() ? 0.0 : t.errorSum / t.voxels, t.errorMax,
-                t.submitted / t.seconds / 1e6, t.cpu, t.voxels / t.cpu);
+                t.submitted / t.seconds / 1e6, t.cpu, t.voxels / t.cpu,
+                static_cast<double>(t.submitted) / static_cast<double>(t.rendered),
+                static_cast<double>(t.culling) / static_cast<double>(t.rendered));
   }
   return 0;
 }

@@ -177,7 +177,7 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
             break;
           case Method::Raster:
             renderer = makeRasterRenderer(ctx, *req.object, req.cube, req.lodErrorTexels,
-                                          &stats[static_cast<size_t>(worker)]);
+                                          &stats[static_cast<size_t>(worker)], req.cullBackFaces);
             break;
           case Method::Raycast:
             renderer = makeRaycastRenderer(*req.object, req.cube);
@@ -212,6 +212,7 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
   for (const RasterStats& s : stats) {
     result.raster.trianglesSubmitted += s.trianglesSubmitted;
     result.raster.trianglesNaive += s.trianglesNaive;
+    result.raster.voxelsCullingBackFaces += s.voxelsCullingBackFaces;
   }
 
   std::vector<uint8_t> interior(f.voxelCount());

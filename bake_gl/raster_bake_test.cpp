@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "bake_gl/field_baker.h"
 #include "bake_gl/naive_renderer.h"
@@ -43,6 +44,43 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
     }
     EXPECT_EQ(isInterior(naive[i]), isInterior(raster[i])) << i;
   }
+}
+
+// Back faces of closed components are culled only for eyes outside all of them; the cone
+// sums and the interior test stay what the full draw gives.  The scene mixes a closed box, a
+// closed sphere placed through a mirror (its winding reversed by append), a ground quad
+// (open: never culled) and an inside-out box (closed but inward-facing: never culled).
+TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh mesh = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});
+  mesh.append(shapes::uvSphere({-0.9, 0.5, 0.2}, 0.35, 48, 24),
+              glm::scale(glm::dmat4(1.0), glm::dvec3(-1.0, 1.0, 1.0)));
+  mesh.append(shapes::quadY(-0.3, 2.0), glm::dmat4(1.0));
+  TriangleMesh inward = shapes::box({-0.2, 0.9, -0.2}, {0.2, 1.3, 0.2});
+  for (size_t k = 0; k < inward.indices.size(); k += 3)
+    std::swap(inward.indices[k + 1], inward.indices[k + 2]);
+  mesh.append(inward, glm::dmat4(1.0));
+  std::vector<glm::dvec3> eyes = eyesAround(0.2, 3.0, 70);  // some inside the box
+  eyes.push_back({0.0, 1.1, 0.0});                          // inside the inward box
+  eyes.push_back({0.9, 0.5, 0.2});                          // inside the mirrored sphere
+  std::vector<ConeSums> full(eyes.size()), culled(eyes.size());
+  RasterStats fullStats, culledStats;
+  makeRasterRenderer(*ctx, mesh, 24, 0.0, &fullStats, false)->render(eyes, full);
+  makeRasterRenderer(*ctx, mesh, 24, 0.0, &culledStats, true)->render(eyes, culled);
+  size_t interior = 0;
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    EXPECT_EQ(isInterior(full[i]), isInterior(culled[i])) << i;
+    interior += isInterior(full[i]) ? 1 : 0;
+    if (isInterior(full[i])) continue;  // its sums are replaced by the fix-up
+    EXPECT_NEAR(full[i].covered, culled[i].covered, 1e-3) << i;
+    EXPECT_NEAR(full[i].backFacing, culled[i].backFacing, 1e-3) << i;
+    EXPECT_LT(glm::length(full[i].weightedDirection - culled[i].weightedDirection), 1e-3) << i;
+  }
+  EXPECT_GE(interior, 3u);
+  EXPECT_EQ(fullStats.voxelsCullingBackFaces, 0u);
+  EXPECT_LE(culledStats.voxelsCullingBackFaces + interior, eyes.size());
+  EXPECT_GT(culledStats.voxelsCullingBackFaces, eyes.size() / 2);
+  EXPECT_LT(culledStats.trianglesSubmitted * 10, fullStats.trianglesSubmitted * 7);
 }
 
 TEST(RaycastBake, MatchesNaive) {

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstring>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include <meshoptimizer.h>
@@ -38,6 +39,10 @@ struct Cluster {
 struct Level {
   std::vector<uint32_t> indices;  // cell-major, cluster-ordered within a cell
   std::vector<uint16_t> spans;    // per triangle of `indices`: the cells it touches (packSpan)
+  // Per triangle of `indices`: its plane (unit normal, offset less a margin) where it belongs
+  // to a closed component of this level (closedComponentTriangles), else zero, which never
+  // culls; empty when the level has no closed component or culling is off.
+  std::vector<glm::vec4> planes;
   std::vector<Cluster> clusters;
   std::vector<uint32_t> cellFirstCluster;  // kCells + 1 offsets into `clusters`
   std::vector<Box> cellBounds;             // per cell: see buildLevels
@@ -64,7 +69,7 @@ uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
 // Triangles sorted along a Morton curve and cut into runs of 64: compact clusters whose
 // bounding spheres make per-face culling cheap.
 Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint32_t>& indices,
-                 double error, const Box& b) {
+                 double error, const Box& b, const std::vector<glm::vec4>& planes = {}) {
   Level level;
   level.absoluteError = error;
   const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
@@ -97,6 +102,7 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   for (const auto& [key, t] : keyed) {
     for (int k = 0; k < 3; ++k) level.indices.push_back(indices[3 * t + k]);
     level.spans.push_back(spanOf[t]);
+    if (!planes.empty()) level.planes.push_back(planes[t]);
   }
   level.cellFirstCluster.assign(kCells + 1, 0);
   for (size_t first = 0; first < triangles;) {
@@ -120,13 +126,169 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   return level;
 }
 
+uint64_t edgeKey(uint32_t from, uint32_t to) {
+  return static_cast<uint64_t>(from) << 32 | to;
+}
+
+// Per triangle: 1 where it belongs to a closed, consistently wound, outward-facing component
+// (edge-connected; every directed edge met once, and its reverse once; positive volume).  A
+// ray from a point outside every such component enters each component before it can leave
+// it, so none of their back faces is ever the nearest surface there.  Degenerate triangles
+// (a repeated index) cover nothing and are left out of the analysis.
+std::vector<uint8_t> closedComponentTriangles(const std::vector<glm::vec3>& p,
+                                              const std::vector<uint32_t>& indices) {
+  const size_t triangles = indices.size() / 3;
+  auto degenerate = [&](size_t t) {
+    const uint32_t a = indices[3 * t], b = indices[3 * t + 1], c = indices[3 * t + 2];
+    return a == b || b == c || c == a;
+  };
+  std::vector<std::pair<uint64_t, uint32_t>> edges;  // directed edge -> triangle
+  for (size_t t = 0; t < triangles; ++t) {
+    if (degenerate(t)) continue;
+    for (int k = 0; k < 3; ++k)
+      edges.push_back(
+          {edgeKey(indices[3 * t + k], indices[3 * t + (k + 1) % 3]), static_cast<uint32_t>(t)});
+  }
+  std::sort(edges.begin(), edges.end());
+  std::vector<uint32_t> parent(triangles);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto root = [&](uint32_t t) {
+    while (parent[t] != t) t = parent[t] = parent[parent[t]];
+    return t;
+  };
+  std::vector<uint8_t> open(triangles, 0);
+  auto count = [&](uint64_t key) {
+    const auto range =
+        std::equal_range(edges.begin(), edges.end(), std::pair{key, 0u},
+                         [](const auto& x, const auto& y) { return x.first < y.first; });
+    return std::pair{static_cast<size_t>(range.second - range.first), range.first};
+  };
+  for (const auto& [key, t] : edges) {
+    const auto [same, sameAt] = count(key);
+    const auto [reverse, reverseAt] = count(key << 32 | key >> 32);
+    if (same != 1 || reverse != 1) {
+      open[t] = 1;
+      continue;
+    }
+    const uint32_t a = root(t), b = root(reverseAt->second);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<double> volume(triangles, 0.0);
+  std::vector<uint8_t> componentOpen(triangles, 0);
+  for (size_t t = 0; t < triangles; ++t) {
+    if (degenerate(t)) continue;
+    const uint32_t r = root(static_cast<uint32_t>(t));
+    componentOpen[r] |= open[t];
+    const glm::dvec3 a(p[indices[3 * t]]), b(p[indices[3 * t + 1]]), c(p[indices[3 * t + 2]]);
+    volume[r] += glm::dot(a, glm::cross(b, c));
+  }
+  std::vector<uint8_t> closed(triangles, 0);
+  for (size_t t = 0; t < triangles; ++t) {
+    if (degenerate(t)) continue;
+    const uint32_t r = root(static_cast<uint32_t>(t));
+    closed[t] = !componentOpen[r] && volume[r] > 0.0 ? 1 : 0;
+  }
+  return closed;
+}
+
+// The closed components' triangles (each once) in chunks with bounding spheres, for the
+// winding number at a voxel: counted along a ray, exits minus entries.
+class WindingProbe {
+ public:
+  WindingProbe(const std::vector<glm::vec3>& p, const std::vector<uint32_t>& indices,
+               const std::vector<uint8_t>& closed, const Box& b) {
+    // Morton order (as the clusters) keeps the chunks compact.
+    const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
+    std::vector<std::pair<uint32_t, uint32_t>> keyed;
+    for (size_t t = 0; t < closed.size(); ++t) {
+      if (!closed[t]) continue;
+      const glm::dvec3 centre = (glm::dvec3(p[indices[3 * t]]) + glm::dvec3(p[indices[3 * t + 1]]) +
+                                 glm::dvec3(p[indices[3 * t + 2]])) /
+                                3.0;
+      const glm::dvec3 u = glm::clamp((centre - b.min) / extent, 0.0, 1.0) * 1023.0;
+      keyed.push_back({spreadBits(static_cast<uint32_t>(u.x)) |
+                           (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
+                           (spreadBits(static_cast<uint32_t>(u.z)) << 2),
+                       static_cast<uint32_t>(t)});
+    }
+    std::stable_sort(keyed.begin(), keyed.end());
+    for (const auto& [key, t] : keyed)
+      for (int k = 0; k < 3; ++k) corners_.push_back(glm::dvec3(p[indices[3 * t + k]]));
+    for (size_t first = 0; first < keyed.size(); first += kClusterTriangles) {
+      const size_t end = std::min(keyed.size(), first + kClusterTriangles);
+      Box cb;
+      for (size_t k = 3 * first; k < 3 * end; ++k) cb.extend(corners_[k]);
+      Chunk c{static_cast<uint32_t>(3 * first), static_cast<uint32_t>(3 * end), cb.center(), 0.0};
+      for (size_t k = 3 * first; k < 3 * end; ++k)
+        c.radius = std::max(c.radius, glm::length(corners_[k] - c.centre));
+      chunks_.push_back(c);
+    }
+    scale_ = glm::length(b.size());
+  }
+
+  bool empty() const { return chunks_.empty(); }
+
+  // True when `eye` is certainly outside every closed component (winding number 0 along a
+  // ray that passes no edge, vertex or surface within a tolerance); false when inside one, or
+  // when three rays could not tell.
+  bool outside(const glm::dvec3& eye) const {
+    static constexpr std::array<glm::dvec3, 3> kDirections{
+        glm::dvec3(0.5257311121, 0.6881909602, 0.5), glm::dvec3(-0.3090169944, 0.5, -0.8090169944),
+        glm::dvec3(0.8506508084, -0.4253254042, 0.3090169944)};
+    for (const glm::dvec3& d0 : kDirections) {
+      const glm::dvec3 d = glm::normalize(d0);
+      int winding = 0;
+      if (cross(eye, d, winding)) return winding == 0;
+    }
+    return false;
+  }
+
+ private:
+  struct Chunk {
+    uint32_t first, end;
+    glm::dvec3 centre;
+    double radius;
+  };
+
+  // Adds exits minus entries along the ray to `winding`; false when some crossing lies too
+  // close to an edge or to the ray's origin to be counted for sure.
+  bool cross(const glm::dvec3& eye, const glm::dvec3& d, int& winding) const {
+    constexpr double kEdge = 1e-7;
+    const double nearT = 1e-9 * scale_;
+    for (const Chunk& c : chunks_) {
+      const glm::dvec3 m = c.centre - eye;
+      const double along = glm::dot(m, d);
+      if (along < -c.radius || glm::dot(m, m) - along * along > c.radius * c.radius) continue;
+      for (uint32_t k = c.first; k < c.end; k += 3) {
+        const glm::dvec3 &a = corners_[k], e1 = corners_[k + 1] - a, e2 = corners_[k + 2] - a;
+        const glm::dvec3 q = glm::cross(d, e2);
+        const double det = glm::dot(e1, q);
+        if (det == 0.0) continue;  // parallel: the neighbours' edges decide
+        const glm::dvec3 s = eye - a;
+        const double u = glm::dot(s, q) / det;
+        const glm::dvec3 r = glm::cross(s, e1);
+        const double v = glm::dot(d, r) / det, t = glm::dot(e2, r) / det;
+        if (u < -kEdge || v < -kEdge || u + v > 1.0 + kEdge || t < -nearT) continue;
+        if (u < kEdge || v < kEdge || u + v > 1.0 - kEdge || t < nearT) return false;
+        winding += det < 0.0 ? 1 : -1;  // det < 0: the ray leaves through a back face
+      }
+    }
+    return true;
+  }
+
+  std::vector<glm::dvec3> corners_;
+  std::vector<Chunk> chunks_;
+  double scale_ = 0.0;
+};
+
 class RasterRenderer final : public ConeRenderer {
  public:
   RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels,
-                 RasterStats* stats)
+                 RasterStats* stats, bool cullBackFaces)
       : gl_(ctx.api()),
         n_(cube),
         lodErrorTexels_(lodErrorTexels),
+        cullBackFaces_(cullBackFaces),
         stats_(stats),
         bounds_(object.bounds()) {
     origin_ = bounds_.center();
@@ -153,6 +315,7 @@ class RasterRenderer final : public ConeRenderer {
     localIndex_.assign(vertexCount_, 0);
     clip_.resize(vertexCount_);
     buildLevels(welded);
+    outsideLevel_.assign(levels_.size(), int8_t{-1});
 
     program_ =
         gl::buildProgram(ctx, {.vertex = "cube_atlas.vert", .fragment = "cube_coverage.frag"});
@@ -210,8 +373,37 @@ class RasterRenderer final : public ConeRenderer {
   }
 
  private:
+  // The level's triangles with, when culling back faces, its closed components' planes and a
+  // probe for the winding number of those components.
+  void addLevel(const std::vector<uint32_t>& indices, double error) {
+    std::vector<glm::vec4> planes;
+    std::unique_ptr<WindingProbe> probe;
+    if (cullBackFaces_) {
+      const std::vector<uint8_t> closed = closedComponentTriangles(positions_, indices);
+      probe = std::make_unique<WindingProbe>(positions_, indices, closed, localBounds_);
+      if (probe->empty()) {
+        probe.reset();
+      } else {
+        // A triangle is culled when the eye lies behind its plane by more than float noise.
+        const double margin = 1e-6 * glm::length(localBounds_.size());
+        planes.assign(closed.size(), glm::vec4(0.0f));
+        for (size_t t = 0; t < closed.size(); ++t) {
+          if (!closed[t]) continue;
+          const glm::dvec3 a(positions_[indices[3 * t]]), b(positions_[indices[3 * t + 1]]),
+              c(positions_[indices[3 * t + 2]]);
+          const glm::dvec3 n = glm::cross(b - a, c - a);
+          if (glm::length(n) == 0.0) continue;
+          const glm::dvec3 unit = n / glm::length(n);
+          planes[t] = glm::vec4(glm::vec3(unit), static_cast<float>(glm::dot(unit, a) - margin));
+        }
+      }
+    }
+    levels_.push_back(clusterise(positions_, indices, error, localBounds_, planes));
+    probes_.push_back(std::move(probe));
+  }
+
   void buildLevels(const std::vector<uint32_t>& indices) {
-    levels_.push_back(clusterise(positions_, indices, 0.0, localBounds_));
+    addLevel(indices, 0.0);
     if (lodErrorTexels_ > 0.0 && indices.size() >= 3 * 512) addSimplifiedLevels(indices);
     // Per level and cell, where that level's error can be seen from: the cell's box of the
     // grid (where the surface it stands for lies) and the bounds of the level's triangles
@@ -247,8 +439,7 @@ class RasterRenderer final : public ConeRenderer {
       simplified.resize(n);
       if (n == 0 || n > levels_.back().indices.size() * 7 / 10)
         continue;  // keep only real reductions
-      levels_.push_back(
-          clusterise(positions_, simplified, static_cast<double>(achieved) * scale, localBounds_));
+      addLevel(simplified, static_cast<double>(achieved) * scale);
     }
   }
 
@@ -263,6 +454,13 @@ class RasterRenderer final : public ConeRenderer {
       if (l.absoluteError <= lodErrorTexels_ * (2.0 / n_) / 3.0 * distance) best = &l;
     }
     return *best;
+  }
+
+  bool outside(const Level& level, const glm::dvec3& eye) {
+    const size_t l = static_cast<size_t>(&level - levels_.data());
+    if (l == 0) return true;  // probed for the voxel
+    if (outsideLevel_[l] < 0) outsideLevel_[l] = probes_[l]->outside(eye) ? 1 : 0;
+    return outsideLevel_[l] == 1;
   }
 
   // A triangle listed in several cells is drawn from the first of them that chose its level.
@@ -287,6 +485,13 @@ class RasterRenderer final : public ConeRenderer {
     for (size_t s = 0; s < centres.size(); ++s) {
       const glm::dvec3 eye = centres[s] - origin_;
       const glm::vec3 eyeF(eye);
+      // Back faces of closed components can never be the nearest surface for a voxel outside
+      // all of them; inside one (where the interior test needs them) everything is drawn.  A
+      // simplified level's back faces are culled where the voxel is outside the full mesh's
+      // closed components and that level's.
+      const bool cullBack = probes_[0] && probes_[0]->outside(eye);
+      if (stats_ && cullBack) ++stats_->voxelsCullingBackFaces;
+      std::fill(outsideLevel_.begin(), outsideLevel_.end(), int8_t{-1});
       // The perspective projection of a 90-degree face, near = 1e-5 far (depth_range.h).
       const float farPlane = static_cast<float>(depthRangeFor(localBounds_, eye).farPlane);
       const float nearPlane = farPlane * 1.0e-5f;
@@ -314,7 +519,12 @@ class RasterRenderer final : public ConeRenderer {
             // triangles use, so the draw's index range stays small (llvmpipe shades index
             // ranges, not just used indices).  A triangle wholly outside one side of the face's
             // frustum, or behind the eye, is dropped here: cheaper than in GL's front end.
+            const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
             for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
+              if (cullHere) {
+                const glm::vec4& plane = level.planes[k / 3];
+                if (glm::dot(glm::vec3(plane), eyeF) < plane.w) continue;
+              }
               uint32_t outside = ~0u;
               for (int corner = 0; corner < 3; ++corner) {
                 const uint32_t v = level.indices[k + corner];
@@ -401,7 +611,10 @@ class RasterRenderer final : public ConeRenderer {
   const gl::Api& gl_;
   int n_;
   double lodErrorTexels_;
+  bool cullBackFaces_;
   RasterStats* stats_;
+  std::vector<std::unique_ptr<WindingProbe>> probes_;  // per level, null without closed parts
+  std::vector<int8_t> outsideLevel_;  // per level, for the current voxel: -1 not yet probed
   Box bounds_, localBounds_;
   glm::dvec3 origin_;
   std::vector<glm::vec3> positions_;
@@ -426,8 +639,8 @@ class RasterRenderer final : public ConeRenderer {
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
                                                  int cube, double lodErrorTexels,
-                                                 RasterStats* stats) {
-  return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats);
+                                                 RasterStats* stats, bool cullBackFaces) {
+  return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats, cullBackFaces);
 }
 
 }  // namespace aof::bake

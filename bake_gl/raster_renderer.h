@@ -4,25 +4,34 @@
 // levels, a level chosen per voxel and per cell of a 4^3 grid over the object so that its
 // error, seen from the voxel at the cell's nearest point, stays under `lodErrorTexels` of a
 // cubemap texel; the reduction to cone sums in a compute shader, so only five numbers per
-// voxel are read back.  On llvmpipe the cost is the rasteriser's front end per submitted
-// triangle (vertex shading, setup and binning run on the calling thread), so what matters is
-// how many (triangle, face) pairs reach GL: RasterStats counts them.
+// voxel are read back.
+// Back faces: for a voxel outside every closed, outward-facing component of the mesh (its
+// winding number along a ray, counted only when no crossing is near an edge), the back faces
+// of those components are not drawn, since none of them can be the nearest surface there;
+// voxels inside one, or where the ray cannot tell, see everything, so the interior test
+// (which counts back faces) is unchanged.
+// On llvmpipe the cost is the rasteriser's front end per submitted triangle (vertex shading,
+// setup and binning run on the calling thread), so what matters is how many (triangle, face)
+// pairs reach GL: RasterStats counts them.
 #pragma once
 
 #include <memory>
 
-#include "base/triangle_mesh.h"
 #include "bake_gl/cone_renderer.h"
+#include "base/triangle_mesh.h"
 #include "gl/context.h"
 
 namespace aof::bake {
 
 struct RasterStats {
-  size_t trianglesSubmitted = 0;  // (triangle, face) pairs that reached GL
-  size_t trianglesNaive = 0;      // what six full draws per voxel would have submitted
+  size_t trianglesSubmitted = 0;      // (triangle, face) pairs that reached GL
+  size_t trianglesNaive = 0;          // what six full draws per voxel would have submitted
+  size_t voxelsCullingBackFaces = 0;  // voxels outside every closed component
 };
 
-std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube,
-                                                 double lodErrorTexels, RasterStats* stats = nullptr);
+std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
+                                                 int cube, double lodErrorTexels,
+                                                 RasterStats* stats = nullptr,
+                                                 bool cullBackFaces = true);
 
 }  // namespace aof::bake
