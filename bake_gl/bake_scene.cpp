@@ -206,8 +206,10 @@ std::vector<DecalBakeResult> bakeDecals(GlWorkerPool& pool, const std::vector<De
 }
 
 nlohmann::json bakeSettingsJson(const BakeOptions& o) {
-  return {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)},
-          {"lod_error_texels", o.lodErrorTexels}};
+  nlohmann::json j = {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)},
+                      {"lod_error_texels", o.lodErrorTexels}};
+  if (o.refineTolerance > 0.0) j["refine_tolerance"] = o.refineTolerance;  // absent when off
+  return j;
 }
 
 std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
@@ -222,6 +224,8 @@ std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
                                    {"lod_error_texels", o.method == Method::Raster ? o.lodErrorTexels : 0.0},
                                    {"boundary", toString(o.boundary)}};
   h.update(settings.dump());
+  // Only when on, so that the keys of bakes without refinement stay what they were.
+  if (o.refineTolerance > 0.0) h.update(nlohmann::json{{"refine_tolerance", o.refineTolerance}}.dump());
   return h.hex();
 }
 
@@ -289,6 +293,7 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
       req.boundary = options.boundary;
       req.method = options.method;
       req.lodErrorTexels = options.lodErrorTexels;
+      req.refineTolerance = options.refineTolerance;
       FieldBakeResult r = bakeField(pool, req, [&](size_t n) { bar.add(n); });
       baked.push_back({std::move(p), std::move(r)});
     }

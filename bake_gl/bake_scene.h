@@ -35,6 +35,7 @@ struct BakeOptions {
   int threads = 1;
   Method method = Method::Naive;
   double lodErrorTexels = 0.5;  // raster: simplified meshes where their error stays under this
+  double refineTolerance = 0.0;  // --refine: FieldBakeRequest::refineTolerance (0 = off)
   Boundary boundary = Boundary::Fade;
   bool progressBar = false;
   // Decals (nodes with extras.aodecal).

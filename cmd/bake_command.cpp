@@ -30,6 +30,7 @@ struct BakeArgs {
   std::string method{bake::toString(bake::BakeOptions{}.method)};  // the server's defaults too
   std::string boundary{toString(bake::BakeOptions{}.boundary)};
   double lodError = bake::BakeOptions{}.lodErrorTexels;
+  double refine = bake::BakeOptions{}.refineTolerance;
   bool quiet = false;
   bool json = false;
   std::string server;
@@ -101,6 +102,10 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--lod-error", args->lodError,
                  "raster: use a simplified mesh where its error stays under this many cubemap texels (0 = off)")
       ->capture_default_str();
+  c->add_option("--refine", args->refine,
+                "Adaptive refinement: interpolate a voxel whose lattice neighbours' cone sums agree "
+                "within this fraction of 2 pi, instead of rendering it (0 = off, at most 0.5)")
+      ->capture_default_str();
   c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")
       ->capture_default_str();
   c->add_option("--decal-res", args->decalRes, "Decal texture size U,V (overrides extras.aodecal.res)");
@@ -130,7 +135,8 @@ Action addBakeCommand(CLI::App& app) {
     if (!args->merge.empty()) {
       if (!args->scene.empty() || !args->server.empty() || !args->shard.empty() ||
           !args->objects.empty() || !args->res.empty() || args->cube || args->padding ||
-          explicitGl || c->count("--method") || c->count("--boundary"))
+          explicitGl || c->count("--method") || c->count("--boundary") ||
+          c->count("--refine"))
         throw Error(
             "--merge joins finished shard directories; it takes no scene and no bake options");
       const server::MergeSummary m = server::mergeShards(
@@ -173,6 +179,10 @@ Action addBakeCommand(CLI::App& app) {
     o.method = *method;
     if (!(args->lodError >= 0.0 && args->lodError <= 8.0)) throw Error("--lod-error must be between 0 and 8 texels");
     o.lodErrorTexels = args->lodError;
+    if (!(args->refine >= 0.0 && args->refine <= 0.5)) throw Error("--refine must be between 0 and 0.5 (0 = off)");
+    if (args->refine > 0.0 && !args->server.empty())
+      throw Error("--refine is a local bake option; with --server the server's settings apply");
+    o.refineTolerance = args->refine;
     auto boundary = parseBoundary(args->boundary);
     if (!boundary) throw Error("--boundary '" + args->boundary + "': expected fade, max or none");
     o.boundary = *boundary;

@@ -155,6 +155,35 @@ class BakeCli(unittest.TestCase):
         self.refuse(scene, "--cube", "2", expect="--cube")
         self.refuse(scene, "--cube", "5000", expect="--cube")
 
+    def runtime_alpha(self, out, name="Sphere"):
+        with open(os.path.join(out, name + ".aofield"), "rb") as f:
+            data = f.read()
+        rx, ry, rz, pitch = struct.unpack_from("<4I", data, 16)
+        return [data[128 + (z * ry + y) * pitch + 4 * x + 3]
+                for z in range(rz) for y in range(ry) for x in range(rx)]
+
+    def test_refine(self):
+        # Adaptive refinement interpolates voxels whose lattice neighbours agree within the
+        # tolerance (a fraction of 2 pi in the cone sums, so of A): on a sphere the field stays
+        # within that of the unrefined bake, and the manifest records it.
+        scene = self.scene(gw.sphere_scene(res=(12, 12, 12)))
+        alphas, settings = {}, {}
+        for tol in ("0", "0.05"):
+            out = os.path.join(self.dir, "refine" + tol)
+            r = run("bake", scene, "-o", out, "--method", "raster", "--refine", tol, "--quiet")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            alphas[tol] = self.runtime_alpha(out)
+            with open(os.path.join(out, "manifest.json")) as f:
+                settings[tol] = json.load(f)["settings"]
+        self.assertNotIn("refine_tolerance", settings["0"])
+        self.assertEqual(settings["0.05"]["refine_tolerance"], 0.05)
+        diffs = [abs(a - b) for a, b in zip(alphas["0"], alphas["0.05"])]
+        self.assertGreater(sum(1 for d in diffs if d), 0, "nothing was interpolated")
+        self.assertLessEqual(max(diffs), 0.05 * 255 + 1)
+        for bad in ("-0.1", "0.6", "nan", "inf"):
+            self.refuse(scene, "--refine", bad, expect="--refine")
+        self.refuse(scene, "--refine", "0.02", "--server", "http://127.0.0.1:9", expect="--refine")
+
     def test_bad_flags(self):
         scene = self.scene(gw.sphere_scene())
         self.refuse(scene, "--gl", "vulkan", expect="--gl")
