@@ -4,8 +4,9 @@
 // AO product, as apply/decal_eval.cpp states it. Like the fields, a decal is culled again per
 // culling block (kBlockRows rows of one iteration) against each block's frustum and depth
 // range, and the evaluate pass runs only over the blocks where the touched-texels pass found a
-// receiver the decal covers. The kernels run an iteration (16 pixels) at a time, unrolled
-// kUnroll times on the CountingMachine in every engine mode, so their cycles are always counted.
+// receiver the decal covers. The kernels (decal_kernels.h) run an iteration (16 pixels) at a
+// time, unrolled kUnroll times, on the job's machine: natively with the cycles from the cost
+// model (kernel_costs.h), or counted on the CountingMachine.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +28,8 @@ struct DecalPassSummary {
   std::uint32_t decalsTested = 0, decalsSurvived = 0, decalsApplied = 0;
   std::uint32_t blocksFetched = 0;
   std::uint64_t blockBytes = 0;  // DXT5 blocks moved
+  std::uint64_t tableBytes = 0;  // cull table and evaluation records moved
+  std::uint64_t cycles = 0;      // of the pass's compute segments
   std::uint32_t windows = 0;     // pieces of decals fetched, decoded and evaluated
   // Pixels (16 per iteration) in the tile-culled decals' rectangles, and those of the blocks
   // the evaluate passes ran over (per decal, not per window).
@@ -39,7 +42,10 @@ struct DecalPassSummary {
 // freed when it returns (the peak is in the summary). A decal whose touched blocks and their
 // decoded texels do not fit the free store is fetched in windows; LocalStoreOverflow when not
 // even a window of 2 x 2 blocks fits.
-DecalPassSummary runDecalPass(Mfc& mfc, const FrameLayout& frame, const DecalTile& tile,
-                              TileView& view, const std::function<void()>& fetchNormals);
+// `costs` as for runTileJob: needed with the NativeMachine, unused with the CountingMachine.
+template <SpuMachine B>
+DecalPassSummary runDecalPass(B& machine, Mfc& mfc, const FrameLayout& frame, const DecalTile& tile,
+                              TileView& view, const KernelCosts* costs,
+                              const std::function<void()>& fetchNormals);
 
 }  // namespace aof::spu

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <type_traits>
 
 #include "spu_sim/compute_segment.h"
 #include "spu_sim/decal_pass.h"
@@ -74,32 +73,6 @@ std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer
     std::copy(list.begin(), list.end(), all.begin() + firstElement);
     return all.subspan(firstElement, list.size());
 }
-
-// Records a compute segment: counted by the CountingMachine, or from the cost model.
-template <SpuMachine B>
-class Segments {
-public:
-    Segments(B& machine, Mfc& mfc, const KernelCosts* costs) : machine_(machine), mfc_(mfc), costs_(costs) {
-        if (!kCounting && costs == nullptr)
-            throw std::invalid_argument("runTileJob: the native machine needs the kernel cost model");
-    }
-
-    template <class Body, class Model>
-    void operator()(std::string_view label, Body&& body, Model&& model) {
-        if constexpr (kCounting) {
-            computeSegment(machine_, mfc_, label, std::forward<Body>(body));
-        } else {
-            std::forward<Body>(body)();
-            mfc_.recordCompute(std::forward<Model>(model)(*costs_), label);
-        }
-    }
-
-private:
-    static constexpr bool kCounting = std::is_same_v<B, CountingMachine>;
-    B& machine_;
-    Mfc& mfc_;
-    const KernelCosts* costs_;
-};
 
 // The tile's frustum, widened a little so that float rounding can only keep a field.
 TileFrustum tileFrustum(const FrameLayout& f, const TileGeometry& g, const DepthBounds& depth) {
@@ -377,32 +350,19 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         const TileFrustum frustum = tileFrustum(frame, g, bounds);
         const std::span<const FieldCullRecord> table = ls.span<const FieldCullRecord>(cullTable);
         const std::span<const std::byte> tableBytes = ls.span<const std::byte>(cullTable);
-        std::uint64_t rectangleMisses = 0, frustumMisses = 0;
+        CullTally tally;
         segment(
             "cull " + std::to_string(frame.fieldCount) + " fields",
             [&] {
                 for (std::uint32_t e = 0; e < frame.fieldCount; ++e) {
                     const PassRange range = passRange(table[e], g);
-                    for (int op = 0; op < 4; ++op) machine.scalarOp(Pipe::Even, 2);
-                    const bool outside = range.rows() == 0;
-                    machine.branch(false, outside);
-                    if (outside) {
-                        ++rectangleMisses;
-                        continue;
-                    }
-                    if (fieldMissesTile(m, tableBytes.subspan(e * sizeof(FieldCullRecord), sizeof(FieldCullRecord)),
-                                        frustum)) {
-                        ++frustumMisses;
-                        continue;
-                    }
-                    survivors.push_back({e, range, {}, table[e].textureEa, table[e].textureBytes});
+                    const Cull c = tally.add(cullEntry(
+                        m, range.rows() == 0, tableBytes.subspan(e * sizeof(FieldCullRecord), sizeof(FieldCullRecord)),
+                        frustum));
+                    if (c == Cull::Hit) survivors.push_back({e, range, {}, table[e].textureEa, table[e].textureBytes});
                 }
             },
-            [&](const KernelCosts& k) {
-                const std::uint64_t tested = frame.fieldCount - rectangleMisses;
-                return rectangleMisses * k.rectangleMiss + tested * k.rectangleHit + frustumMisses * k.frustumMiss +
-                       (tested - frustumMisses) * k.frustumHit;
-            });
+            [&](const KernelCosts& k) { return k.tileCull.cycles(tally); });
     }
     summary.fieldsSurvived = static_cast<std::uint32_t>(survivors.size());
 
@@ -424,15 +384,10 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         segment(
             "block depth bounds",
             [&] { blockBoundsPass(m, view, boundsBytes, br0, br1, all.iterationBegin, all.iterationEnd); },
-            [&](const KernelCosts& k) {
-                std::uint64_t c = 0;
-                for (std::uint32_t br = br0; br < br1; ++br)
-                    c += k.blockBounds.cycles(all.iterations(), rowsOf(br)) - (br > br0 ? k.blockBounds.fixed : 0);
-                return c;
-            });
+            [&](const KernelCosts& k) { return k.blockBoundsCycles(br0, br1, all.iterations(), rowsOf); });
         const std::span<const float> boundsFloats = ls.span<const float>(blockBounds);
         const std::span<const std::byte> tableBytes = ls.span<const std::byte>(cullTable);
-        std::uint64_t emptyBlocks = 0, misses = 0, hits = 0;
+        CullTally tally;
         segment(
             "cull " + std::to_string(survivors.size()) + " fields per block",
             [&] {
@@ -442,13 +397,6 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
                         const std::uint32_t rowEnd = std::min(s.range.rowEnd, (br + 1) * kBlockRows);
                         for (std::uint32_t i = s.range.iterationBegin; i < s.range.iterationEnd; ++i) {
                             const std::size_t at = 4 * (std::size_t{br} * g.iterations + i);
-                            for (int op = 0; op < 4; ++op) machine.scalarOp(Pipe::Even, 2);
-                            const bool empty = !(boundsFloats[at] < kNotReceiverDepth);
-                            machine.branch(false, empty);
-                            if (empty) {
-                                ++emptyBlocks;
-                                continue;
-                            }
                             BlockFrustumInputs in;
                             in.bounds = ls.span<const std::byte>(blockBounds).subspan(4 * at, 16);
                             in.x0 = static_cast<float>(g.x0 + i * kIterationPixels);
@@ -459,14 +407,11 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
                             in.rayBiasX = frame.rayBiasX;
                             in.rayScaleY = frame.rayScaleY;
                             in.rayBiasY = frame.rayBiasY;
-                            const TileFrustum f = blockFrustum(machine, in);
-                            if (fieldMissesTile(
-                                    m, tableBytes.subspan(s.entry * sizeof(FieldCullRecord), sizeof(FieldCullRecord)),
-                                    f)) {
-                                ++misses;
-                                continue;
-                            }
-                            ++hits;
+                            const bool empty = !(boundsFloats[at] < kNotReceiverDepth);
+                            const Cull c = tally.add(cullBlock(
+                                m, empty, in,
+                                tableBytes.subspan(s.entry * sizeof(FieldCullRecord), sizeof(FieldCullRecord))));
+                            if (c != Cull::Hit) continue;
                             if (!s.blocks.empty() && s.blocks.back().rowBegin == rowBegin &&
                                 s.blocks.back().iterationEnd == i)
                                 ++s.blocks.back().iterationEnd;
@@ -476,19 +421,18 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
                     }
                 }
             },
-            [&](const KernelCosts& k) {
-                return emptyBlocks * k.rectangleMiss + (misses + hits) * (k.rectangleHit + k.blockFrustum) +
-                       misses * k.frustumMiss + hits * k.frustumHit;
-            });
-        summary.blocksTested = static_cast<std::uint32_t>(emptyBlocks + misses + hits);
-        summary.blocksCulled = static_cast<std::uint32_t>(emptyBlocks + misses);
+            [&](const KernelCosts& k) { return k.blockCull.cycles(tally); });
+        summary.blocksTested = static_cast<std::uint32_t>(tally.count(Cull::Outside) + tally.count(Cull::Missed) +
+                                                          tally.count(Cull::Hit));
+        summary.blocksCulled = static_cast<std::uint32_t>(tally.count(Cull::Outside) + tally.count(Cull::Missed));
         std::erase_if(survivors, [](const Survivor& s) { return s.blocks.empty(); });
     }
 
     // ---- AO decals (decal_pass.h), multiplied into the AO product before
     // the fields take what is left of the store for their texture slots.
     const DecalPassSummary decals = runDecalPass(
-        mfc, frame, {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)}, view, [&] {
+        machine, mfc, frame, {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)}, view, costs,
+        [&] {
             if (!prefetchNormals) {  // fetched on demand: a decal reached the tile
                 normals = ls.allocate("normals", inputBytes, 128);
                 classes = ls.allocate("receiver classes", classBytes, 128);
@@ -504,6 +448,10 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         });
     summary.decalsSurvived = decals.decalsSurvived;
     summary.decalBlockBytes = decals.blockBytes;
+    summary.decalsApplied = decals.decalsApplied;
+    summary.decalBlocksFetched = decals.blocksFetched;
+    summary.decalTableBytes = decals.tableBytes;
+    summary.decalCycles = decals.cycles;
     summary.decalRectanglePixels = decals.rectanglePixels;
     summary.decalPixelsEvaluated = decals.pixelsEvaluated;
     const std::uint32_t decalPeak = decals.lsPeak;  // its scratch is freed: the high-water mark keeps it

@@ -54,8 +54,12 @@ struct TileJobSummary {
     std::uint64_t pixelFieldsEvaluated = 0;
     std::uint32_t blocksTested = 0, blocksCulled = 0;  // field x culling-block tests  // lanes the
                                                        // evaluate passes ran, over all pieces
-    std::uint32_t decalsSurvived = 0;   // decals culled in and evaluated (decal_pass.h)
+    std::uint32_t decalsSurvived = 0;   // decals culled in (decal_pass.h)
+    std::uint32_t decalsApplied = 0;    // of those, with a covered receiver: fetched and evaluated
+    std::uint32_t decalBlocksFetched = 0;
     std::uint64_t decalBlockBytes = 0;  // DXT5 decal blocks fetched
+    std::uint64_t decalTableBytes = 0;  // decal cull table and evaluation records fetched
+    std::uint64_t decalCycles = 0;      // compute of the decal pass
     std::uint64_t decalRectanglePixels = 0, decalPixelsEvaluated = 0;  // DecalPassSummary
     std::uint32_t lsHighWater = 0;                     // reserve included
 };

@@ -320,6 +320,29 @@ bool fieldMissesTile(M& m, std::span<const std::byte> cullRecord, const TileFrus
     return misses;
 }
 
+// One entry of a cull loop, as the jobs run it: the scalar rectangle (or empty-block) test and
+// its branch, then for a block its frustum, then the frustum test.
+enum class Cull : std::uint8_t { Outside, Missed, Hit };
+
+template <class M>
+Cull cullEntry(M& m, bool outside, std::span<const std::byte> cullRecord, const TileFrustum& f) {
+    auto& b = m.base();
+    for (int op = 0; op < 4; ++op) b.scalarOp(Pipe::Even, 2);
+    b.branch(false, outside);
+    if (outside) return Cull::Outside;
+    return fieldMissesTile(m, cullRecord, f) ? Cull::Missed : Cull::Hit;
+}
+
+// `empty`: the block holds no receiver (its bounds are then not read).
+template <class M>
+Cull cullBlock(M& m, bool empty, const BlockFrustumInputs& in, std::span<const std::byte> cullRecord) {
+    auto& b = m.base();
+    for (int op = 0; op < 4; ++op) b.scalarOp(Pipe::Even, 2);
+    b.branch(false, empty);
+    if (empty) return Cull::Outside;
+    return fieldMissesTile(m, cullRecord, blockFrustum(b, in)) ? Cull::Missed : Cull::Hit;
+}
+
 // ---- the per-field part shared by passes 3 and 4 ---------------------------------------------
 template <class M>
 struct FieldConstants {

@@ -1,6 +1,8 @@
 // The frame's timing: twice the pixels take about twice the compute, a starved bus shows as
-// DMA waits, and the per-loop cycle model agrees with counting every job.
+// DMA waits, and the per-loop cycle model gives the cycles counting every job gives.
 #include <gtest/gtest.h>
+
+#include <variant>
 
 #include "spu_sim/engine_tests/test_scenes.h"
 
@@ -67,9 +69,48 @@ TEST(SpuTiming, TheLoopModelAgreesWithCountingEveryJob) {
         const auto& a = modelled->stats().jobs;
         const auto& b = counted->stats().jobs;
         ASSERT_EQ(a.size(), b.size());
-        for (std::size_t j = 0; j < a.size(); ++j)
-            EXPECT_NEAR(a[j].computeCycles, b[j].computeCycles, 0.01 * b[j].computeCycles) << a[j].label;
-        EXPECT_NEAR(modelled->stats().frameMs, counted->stats().frameMs, 0.01 * counted->stats().frameMs);
+        for (std::size_t j = 0; j < a.size(); ++j) EXPECT_EQ(a[j].computeCycles, b[j].computeCycles) << a[j].label;
+        EXPECT_EQ(modelled->stats().frameMs, counted->stats().frameMs);
+    }
+}
+
+// The fields' and the decals' segments alike, every compute segment of every job: the same
+// cycles from the model as counted, and the same AO bytes. On the street with its decals, with
+// whole decals and with decals fetched in windows (a 46 KiB store), fields streamed too.
+TEST(SpuTiming, TheLoopModelGivesTheCountedCyclesOfEverySegmentWithDecals) {
+    const test::BakedScene& baked = test::bakedScene("street");
+    const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
+    const apply::FieldSet fields = apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+    ASSERT_FALSE(fields.decals.empty());
+    for (const auto& [tile, lsKib] : {std::pair{32u, 256u}, std::pair{64u, 256u}, std::pair{16u, 46u}}) {
+        SpuEngineOptions o;
+        o.tile = tile;
+        o.lsKib = lsKib;
+        auto modelled = makeSpuEngine(o);
+        o.countCycles = true;
+        auto counted = makeSpuEngine(o);
+        modelled->prepare(g, fields, {});
+        counted->prepare(g, fields, {});
+        EXPECT_EQ(modelled->run().ao, counted->run().ao) << "tile " << tile;
+        const std::vector<JobTrace>& a = modelled->traces();
+        const std::vector<JobTrace>& b = counted->traces();
+        ASSERT_EQ(a.size(), b.size());
+        std::size_t decalSegments = 0;
+        for (std::size_t j = 0; j < a.size(); ++j) {
+            std::vector<const ComputeOp*> x, y;
+            for (const TraceOp& op : a[j].ops)
+                if (const auto* c = std::get_if<ComputeOp>(&op.op)) x.push_back(c);
+            for (const TraceOp& op : b[j].ops)
+                if (const auto* c = std::get_if<ComputeOp>(&op.op)) y.push_back(c);
+            ASSERT_EQ(x.size(), y.size()) << a[j].label;
+            for (std::size_t k = 0; k < x.size(); ++k) {
+                EXPECT_EQ(x[k]->label, y[k]->label) << a[j].label;
+                EXPECT_EQ(x[k]->cycles, y[k]->cycles) << a[j].label << ": " << x[k]->label;
+                decalSegments += x[k]->label.find("decal") != std::string::npos;
+            }
+        }
+        EXPECT_GT(decalSegments, 0u) << "tile " << tile;
+        EXPECT_EQ(modelled->stats().frameCycles, counted->stats().frameCycles) << "tile " << tile;
     }
 }
 
