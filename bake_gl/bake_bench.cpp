@@ -2,7 +2,9 @@
 //   bake_bench peak [--gl egl|osmesa] [--cube N] [--seconds S]
 //     the rasteriser's throughput on plain instanced triangles of the bake's size
 //   bake_bench voxels SCENE [--object NAME]... [--res X,Y,Z] [--cube N] [--gl B] [--threads N]
-//                     [--methods M[:lod=E][:refine=T][:cube=N][:cull=0],...] [--lod-error E]
+//                     [--methods
+//                     M[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:samplecull=0],...]
+//                     [--lod-error E]
 //                     [--truth-cube N]
 //     each method through bakeField over the scene's fields: voxels/s, the error in A against
 //     a high-sample truth (raycast at --truth-cube), and the raster method's triangles/s
@@ -232,7 +234,7 @@ int voxels(const Args& a) {
     const ObjectPlan& p = plans[i];
     for (size_t m = 0; m < a.methods.size(); ++m) {
       FieldBakeRequest req{.object = &p.geometry, .res = p.res, .box = p.box, .cube = p.cube};
-      // LABEL: METHOD[:lod=E][:refine=T][:cube=N][:cull=0]
+      // LABEL: METHOD[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:samplecull=0]
       const std::string& label = a.methods[m];
       req.method = parseMethod(label.substr(0, label.find(':'))).value_or(Method::Raster);
       req.lodErrorTexels = a.lodError;
@@ -245,7 +247,11 @@ int voxels(const Args& a) {
         else if (opt.rfind("cube=", 0) == 0)
           req.cube = std::stoi(opt.substr(5));
         else if (opt == "cull=0")
+          req.cullBackFaces = req.cullSampleless = false;
+        else if (opt == "backcull=0")
           req.cullBackFaces = false;
+        else if (opt == "samplecull=0")
+          req.cullSampleless = false;
         else
           throw Error("unknown method option " + opt);
       }

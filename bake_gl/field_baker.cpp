@@ -176,8 +176,9 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
             renderer = makeNaiveRenderer(ctx, *req.object, req.cube);
             break;
           case Method::Raster:
-            renderer = makeRasterRenderer(ctx, *req.object, req.cube, req.lodErrorTexels,
-                                          &stats[static_cast<size_t>(worker)], req.cullBackFaces);
+            renderer = makeRasterRenderer(
+                ctx, *req.object, req.cube, req.lodErrorTexels, &stats[static_cast<size_t>(worker)],
+                {.backFaces = req.cullBackFaces, .sampleless = req.cullSampleless});
             break;
           case Method::Raycast:
             renderer = makeRaycastRenderer(*req.object, req.cube);
@@ -213,6 +214,7 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
     result.raster.trianglesSubmitted += s.trianglesSubmitted;
     result.raster.trianglesNaive += s.trianglesNaive;
     result.raster.voxelsCullingBackFaces += s.voxelsCullingBackFaces;
+    result.raster.trianglesWithoutSamples += s.trianglesWithoutSamples;
   }
 
   std::vector<uint8_t> interior(f.voxelCount());

@@ -27,7 +27,9 @@ struct FieldBakeRequest {
   Boundary boundary = Boundary::Fade;
   Method method = Method::Naive;
   double lodErrorTexels = 0.5;  // raster: coarser meshes where their error stays under this
-  bool cullBackFaces = true;    // raster: see raster_renderer.h (false only to measure it)
+  // raster: RasterCulling (raster_renderer.h); off only to measure what each saves
+  bool cullBackFaces = true;
+  bool cullSampleless = true;
   // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
   // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and
   // weighted direction, over 2 pi) all lie within this of each other is interpolated from

@@ -65,8 +65,8 @@ TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
   eyes.push_back({0.9, 0.5, 0.2});                          // inside the mirrored sphere
   std::vector<ConeSums> full(eyes.size()), culled(eyes.size());
   RasterStats fullStats, culledStats;
-  makeRasterRenderer(*ctx, mesh, 24, 0.0, &fullStats, false)->render(eyes, full);
-  makeRasterRenderer(*ctx, mesh, 24, 0.0, &culledStats, true)->render(eyes, culled);
+  makeRasterRenderer(*ctx, mesh, 24, 0.0, &fullStats, {.backFaces = false})->render(eyes, full);
+  makeRasterRenderer(*ctx, mesh, 24, 0.0, &culledStats, {.backFaces = true})->render(eyes, culled);
   size_t interior = 0;
   for (size_t i = 0; i < eyes.size(); ++i) {
     EXPECT_EQ(isInterior(full[i]), isInterior(culled[i])) << i;
@@ -81,6 +81,26 @@ TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
   EXPECT_LE(culledStats.voxelsCullingBackFaces + interior, eyes.size());
   EXPECT_GT(culledStats.voxelsCullingBackFaces, eyes.size() / 2);
   EXPECT_LT(culledStats.trianglesSubmitted * 10, fullStats.trianglesSubmitted * 7);
+}
+
+// Dropping the triangles whose projection holds no texel centre leaves every texel, so every
+// sum, bit for bit what the full draw gives.
+TEST(RasterBake, TrianglesWithoutSamplesDroppedBitExactly) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh mesh = shapes::uvSphere({0, 0, 0}, 1.0, 256, 128);
+  mesh.append(shapes::box({1.2, -0.5, -0.5}, {1.6, 0.5, 0.5}), glm::dmat4(1.0));
+  const std::vector<glm::dvec3> eyes = eyesAround(1.05, 6.0, 64);
+  std::vector<ConeSums> full(eyes.size()), dropped(eyes.size());
+  RasterStats fullStats, droppedStats;
+  makeRasterRenderer(*ctx, mesh, 16, 0.0, &fullStats, {.backFaces = false, .sampleless = false})
+      ->render(eyes, full);
+  makeRasterRenderer(*ctx, mesh, 16, 0.0, &droppedStats, {.backFaces = false, .sampleless = true})
+      ->render(eyes, dropped);
+  EXPECT_EQ(0, std::memcmp(full.data(), dropped.data(), full.size() * sizeof(ConeSums)));
+  EXPECT_EQ(fullStats.trianglesWithoutSamples, 0u);
+  EXPECT_GT(droppedStats.trianglesWithoutSamples * 2, fullStats.trianglesSubmitted);
+  EXPECT_EQ(droppedStats.trianglesSubmitted + droppedStats.trianglesWithoutSamples,
+            fullStats.trianglesSubmitted);
 }
 
 TEST(RaycastBake, MatchesNaive) {

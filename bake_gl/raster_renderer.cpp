@@ -284,11 +284,11 @@ class WindingProbe {
 class RasterRenderer final : public ConeRenderer {
  public:
   RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels,
-                 RasterStats* stats, bool cullBackFaces)
+                 RasterStats* stats, RasterCulling culling)
       : gl_(ctx.api()),
         n_(cube),
         lodErrorTexels_(lodErrorTexels),
-        cullBackFaces_(cullBackFaces),
+        culling_(culling),
         stats_(stats),
         bounds_(object.bounds()) {
     origin_ = bounds_.center();
@@ -314,6 +314,7 @@ class RasterRenderer final : public ConeRenderer {
     lastGroup_.assign(vertexCount_, ~0u);
     localIndex_.assign(vertexCount_, 0);
     clip_.resize(vertexCount_);
+    tile_.resize(vertexCount_);
     buildLevels(welded);
     outsideLevel_.assign(levels_.size(), int8_t{-1});
 
@@ -378,7 +379,7 @@ class RasterRenderer final : public ConeRenderer {
   void addLevel(const std::vector<uint32_t>& indices, double error) {
     std::vector<glm::vec4> planes;
     std::unique_ptr<WindingProbe> probe;
-    if (cullBackFaces_) {
+    if (culling_.backFaces) {
       const std::vector<uint8_t> closed = closedComponentTriangles(positions_, indices);
       probe = std::make_unique<WindingProbe>(positions_, indices, closed, localBounds_);
       if (probe->empty()) {
@@ -463,6 +464,21 @@ class RasterRenderer final : public ConeRenderer {
     return outsideLevel_[l] == 1;
   }
 
+  // Whether the box of three projected corners holds a sample of the tile on both axes, with a
+  // margin for GL's own rounding and sub-pixel snapping (a few 1/256 px): never drops a
+  // triangle GL would sample.
+  bool holdsSamples(uint32_t a, uint32_t b, uint32_t c) const {
+    constexpr float kMargin = 1.0f / 64.0f;
+    const glm::vec2 lo = glm::min(glm::min(tile_[a], tile_[b]), tile_[c]) - (0.5f + kMargin);
+    const glm::vec2 hi = glm::max(glm::max(tile_[a], tile_[b]), tile_[c]) - (0.5f - kMargin);
+    // The first sample index at or above lo, clamped to the tile, must not pass hi.
+    for (int axis = 0; axis < 2; ++axis) {
+      const float first = std::max(0.0f, std::ceil(lo[axis]));
+      if (first > hi[axis] || first > static_cast<float>(n_ - 1)) return false;
+    }
+    return true;
+  }
+
   // A triangle listed in several cells is drawn from the first of them that chose its level.
   bool drawnFrom(const Level& level, int cell, size_t triangle) const {
     const uint16_t span = level.spans[triangle];
@@ -501,6 +517,7 @@ class RasterRenderer final : public ConeRenderer {
       for (int f = 0; f < 6; ++f) {
         const CubeFace& face = cubeFaces()[f];
         const glm::vec3 F(face.forward), R(face.right), U(face.up);
+        const float halfTile = 0.5f * static_cast<float>(n_);
         const int32_t code = static_cast<int32_t>(s) * 6 + f;
         const uint32_t group = groupCounter_++;
         for (int cell = 0; cell < kCells; ++cell) {
@@ -526,6 +543,7 @@ class RasterRenderer final : public ConeRenderer {
                 if (glm::dot(glm::vec3(plane), eyeF) < plane.w) continue;
               }
               uint32_t outside = ~0u;
+              bool inFront = true;
               for (int corner = 0; corner < 3; ++corner) {
                 const uint32_t v = level.indices[k + corner];
                 if (lastGroup_[v] != group) {
@@ -535,12 +553,22 @@ class RasterRenderer final : public ConeRenderer {
                   const float depth = glm::dot(F, p);
                   clip_[v] =
                       glm::vec4(glm::dot(R, p), glm::dot(U, p), -depthA * depth + depthB, depth);
+                  // In the tile's pixels, where in front of the eye (the samples sit at i + 0.5).
+                  if (depth > 0.0f) tile_[v] = (glm::vec2(clip_[v]) / depth + 1.0f) * halfTile;
                 }
                 const glm::vec4& q = clip_[v];
                 outside &= (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) | (q.y < -q.w ? 4u : 0u) |
                            (q.y > q.w ? 8u : 0u) | (q.w <= 0.0f ? 16u : 0u);
+                inFront = inFront && q.w > 0.0f;
               }
               if (outside || !drawnFrom(level, cell, k / 3)) continue;
+              // A triangle in front of the eye lies within its corners' projection; when that
+              // box holds no sample of the tile, the triangle covers none and changes nothing.
+              if (culling_.sampleless && inFront &&
+                  !holdsSamples(level.indices[k], level.indices[k + 1], level.indices[k + 2])) {
+                if (stats_) ++stats_->trianglesWithoutSamples;
+                continue;
+              }
               for (int corner = 0; corner < 3; ++corner) {
                 const uint32_t v = level.indices[k + corner];
                 if (localIndex_[v] == ~0u) {
@@ -611,7 +639,7 @@ class RasterRenderer final : public ConeRenderer {
   const gl::Api& gl_;
   int n_;
   double lodErrorTexels_;
-  bool cullBackFaces_;
+  RasterCulling culling_;
   RasterStats* stats_;
   std::vector<std::unique_ptr<WindingProbe>> probes_;  // per level, null without closed parts
   std::vector<int8_t> outsideLevel_;  // per level, for the current voxel: -1 not yet probed
@@ -625,6 +653,7 @@ class RasterRenderer final : public ConeRenderer {
   std::vector<AtlasVertex> vertices_;
   std::vector<uint32_t> lastGroup_, localIndex_;
   std::vector<glm::vec4> clip_;  // per vertex, for the (voxel, face) group in lastGroup_
+  std::vector<glm::vec2> tile_;  // the same, projected into the tile's pixels where in front
   uint32_t groupCounter_ = 0;
   int atlasW_ = 0, atlasH_ = 0;
   gl::Program program_, reduce_;
@@ -639,8 +668,8 @@ class RasterRenderer final : public ConeRenderer {
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
                                                  int cube, double lodErrorTexels,
-                                                 RasterStats* stats, bool cullBackFaces) {
-  return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats, cullBackFaces);
+                                                 RasterStats* stats, RasterCulling culling) {
+  return std::make_unique<RasterRenderer>(ctx, object, cube, lodErrorTexels, stats, culling);
 }
 
 }  // namespace aof::bake

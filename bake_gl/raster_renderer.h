@@ -24,14 +24,22 @@
 namespace aof::bake {
 
 struct RasterStats {
-  size_t trianglesSubmitted = 0;      // (triangle, face) pairs that reached GL
-  size_t trianglesNaive = 0;          // what six full draws per voxel would have submitted
-  size_t voxelsCullingBackFaces = 0;  // voxels outside every closed component
+  size_t trianglesSubmitted = 0;       // (triangle, face) pairs that reached GL
+  size_t trianglesNaive = 0;           // what six full draws per voxel would have submitted
+  size_t voxelsCullingBackFaces = 0;   // voxels outside every closed component
+  size_t trianglesWithoutSamples = 0;  // (triangle, face) pairs dropped as covering no sample
+};
+
+// What the raster path culls beyond the face frusta (each keeps the field as it is; off only
+// to measure what it saves).
+struct RasterCulling {
+  bool backFaces = true;   // closed components' back faces, for voxels outside them
+  bool sampleless = true;  // triangles whose projection holds no texel centre
 };
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
                                                  int cube, double lodErrorTexels,
                                                  RasterStats* stats = nullptr,
-                                                 bool cullBackFaces = true);
+                                                 RasterCulling culling = {});
 
 }  // namespace aof::bake
