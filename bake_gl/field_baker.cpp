@@ -176,9 +176,11 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
             renderer = makeNaiveRenderer(ctx, *req.object, req.cube);
             break;
           case Method::Raster:
-            renderer = makeRasterRenderer(
-                ctx, *req.object, req.cube, req.lodErrorTexels, &stats[static_cast<size_t>(worker)],
-                {.backFaces = req.cullBackFaces, .sampleless = req.cullSampleless});
+            renderer = makeRasterRenderer(ctx, *req.object, req.cube, req.lodErrorTexels,
+                                          &stats[static_cast<size_t>(worker)],
+                                          {.backFaces = req.cullBackFaces,
+                                           .cones = req.cullCones,
+                                           .sampleless = req.cullSampleless});
             break;
           case Method::Raycast:
             renderer = makeRaycastRenderer(*req.object, req.cube);
@@ -215,6 +217,7 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
     result.raster.trianglesNaive += s.trianglesNaive;
     result.raster.voxelsCullingBackFaces += s.voxelsCullingBackFaces;
     result.raster.trianglesWithoutSamples += s.trianglesWithoutSamples;
+    result.raster.clustersBackFacing += s.clustersBackFacing;
   }
 
   std::vector<uint8_t> interior(f.voxelCount());

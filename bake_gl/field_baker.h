@@ -29,6 +29,7 @@ struct FieldBakeRequest {
   double lodErrorTexels = 0.5;  // raster: coarser meshes where their error stays under this
   // raster: RasterCulling (raster_renderer.h); off only to measure what each saves
   bool cullBackFaces = true;
+  bool cullCones = true;
   bool cullSampleless = true;
   // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
   // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and

@@ -67,6 +67,16 @@ TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
   RasterStats fullStats, culledStats;
   makeRasterRenderer(*ctx, mesh, 24, 0.0, &fullStats, {.backFaces = false})->render(eyes, full);
   makeRasterRenderer(*ctx, mesh, 24, 0.0, &culledStats, {.backFaces = true})->render(eyes, culled);
+  // Without the clusters' cones, the same sums: the cones skip only triangles the per-triangle
+  // test culls.
+  std::vector<ConeSums> noCones(eyes.size());
+  RasterStats noConeStats;
+  makeRasterRenderer(*ctx, mesh, 24, 0.0, &noConeStats, {.backFaces = true, .cones = false})
+      ->render(eyes, noCones);
+  EXPECT_EQ(0, std::memcmp(culled.data(), noCones.data(), culled.size() * sizeof(ConeSums)));
+  EXPECT_GT(culledStats.clustersBackFacing, 0u);
+  EXPECT_EQ(noConeStats.clustersBackFacing, 0u);
+  EXPECT_EQ(culledStats.trianglesSubmitted, noConeStats.trianglesSubmitted);
   size_t interior = 0;
   for (size_t i = 0; i < eyes.size(); ++i) {
     EXPECT_EQ(isInterior(full[i]), isInterior(culled[i])) << i;

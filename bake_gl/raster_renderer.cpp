@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <meshoptimizer.h>
+#include <glm/gtc/type_ptr.hpp>
 
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
@@ -32,6 +33,11 @@ struct Cluster {
   uint32_t firstIndex, indexCount;
   glm::dvec3 centre;  // relative to the object's centre
   double radius;
+  // Where every triangle is culled as a back face (Level::planes): a normal cone
+  // (meshopt_computeClusterBounds), so that an eye behind all of them skips the cluster at
+  // once; otherwise cutoff > 1, which never does.
+  glm::vec3 coneApex{0.0f}, coneAxis{0.0f};
+  float coneCutoff = 2.0f;
 };
 
 // One simplification level of the whole mesh, its triangles split by the grid cell that holds
@@ -119,6 +125,20 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
     for (size_t k = first * 3; k < (first + count) * 3; ++k)
       c.radius =
           std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
+    bool allCulled = !level.planes.empty();
+    for (size_t t = first; t < first + count && allCulled; ++t)
+      allCulled = level.planes[t] != glm::vec4(0.0f);
+    if (allCulled) {
+      const meshopt_Bounds bounds =
+          meshopt_computeClusterBounds(&level.indices[first * 3], count * 3, &positions[0].x,
+                                       positions.size(), sizeof(glm::vec3));
+      // A margin against the cone's float rounding (the per-triangle test keeps its own).
+      if (bounds.cone_cutoff < 0.99f) {
+        c.coneApex = glm::make_vec3(bounds.cone_apex);
+        c.coneAxis = glm::make_vec3(bounds.cone_axis);
+        c.coneCutoff = bounds.cone_cutoff + 1e-3f;
+      }
+    }
     level.clusters.push_back(c);
     first += count;
   }
@@ -522,9 +542,15 @@ class RasterRenderer final : public ConeRenderer {
         const uint32_t group = groupCounter_++;
         for (int cell = 0; cell < kCells; ++cell) {
           const Level& level = *chosen_[cell];
+          const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
           for (uint32_t ci = level.cellFirstCluster[cell]; ci < level.cellFirstCluster[cell + 1];
                ++ci) {
             const Cluster& c = level.clusters[ci];
+            if (cullHere && culling_.cones &&
+                glm::dot(glm::normalize(c.coneApex - eyeF), c.coneAxis) >= c.coneCutoff) {
+              if (stats_) ++stats_->clustersBackFacing;
+              continue;
+            }
             const glm::dvec3 d = c.centre - eye;
             const double r = c.radius * kSqrt2;
             const double fw = glm::dot(face.forward, d), rw = glm::dot(face.right, d),
@@ -536,7 +562,6 @@ class RasterRenderer final : public ConeRenderer {
             // triangles use, so the draw's index range stays small (llvmpipe shades index
             // ranges, not just used indices).  A triangle wholly outside one side of the face's
             // frustum, or behind the eye, is dropped here: cheaper than in GL's front end.
-            const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
             for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
               if (cullHere) {
                 const glm::vec4& plane = level.planes[k / 3];

@@ -27,6 +27,7 @@ struct RasterStats {
   size_t trianglesSubmitted = 0;       // (triangle, face) pairs that reached GL
   size_t trianglesNaive = 0;           // what six full draws per voxel would have submitted
   size_t voxelsCullingBackFaces = 0;   // voxels outside every closed component
+  size_t clustersBackFacing = 0;       // (cluster, face) pairs skipped whole by their normal cone
   size_t trianglesWithoutSamples = 0;  // (triangle, face) pairs dropped as covering no sample
 };
 
@@ -34,6 +35,7 @@ struct RasterStats {
 // to measure what it saves).
 struct RasterCulling {
   bool backFaces = true;   // closed components' back faces, for voxels outside them
+  bool cones = true;       // with backFaces: whole clusters by their normal cones first
   bool sampleless = true;  // triangles whose projection holds no texel centre
 };
 
