@@ -57,26 +57,48 @@ struct DecalConstants {
     inverseSnormMax = m.splats(1.0f / kSnorm16Max);
     fourF = m.splats(4.0f);
     three = m.splats(3.0f);
-    low8 = m.splats(0xffu);
+    oneBits = m.splats(std::uint32_t{0x3f800000u});
+    for (std::uint32_t ch = 0; ch < 4; ++ch) {
+      std::array<std::uint32_t, 4> pattern{};
+      for (std::uint32_t lane = 0; lane < 4; ++lane)
+        pattern[lane] =
+            0x80u | (4 * lane + ch) << 8 | (16 + 4 * lane + 2) << 16 | (16 + 4 * lane + 3) << 24;
+      channel[ch] = m.constU4(pattern);
+    }
     classPattern = tile_detail::classPatterns(m, idLead);
     pixelOffsets = tile_detail::copyPixelOffsets(m);
   }
   MathConstants<M> k;
   typename Base::f4 m1[3], m2[3];  // per row, on one copy
   f4 m0[3], t[3], normal[3], scale[2], texMax[2];
-  u4 selfFirst, selfLast, receiveSelf, low8, classPattern;
+  u4 selfFirst, selfLast, receiveSelf, oneBits, classPattern;
+  u4 channel[4];  // byte ch of each texel word into bits 8..15 of the word 0x3f800000
   f4 notReceiver, below, inverseSnormMax, fourF, three, pixelOffsets;
 };
 
-// A receiver in decal space: clamped texel coordinates, the height w, and whether the decal
-// covers it (in its region, and not its own object unless decals fall on it).
+// A receiver in decal space: its position q (s, t over the region, w the height over the
+// plane) and whether the decal covers it (in its region, and not its own object unless decals
+// fall on it); with kCorners its clamped texel coordinates g and bilinear corners too.
 template <class B>
 struct DecalPoint {
-  typename B::f4 g[2], lower[2], upper[2], w;
+  typename B::f4 q[3], g[2], lower[2], upper[2], w;
   typename B::u4 live;
 };
 
+// Clamped texel coordinates of positions q and their bilinear corners: each is a
+// non-decreasing function of q (the touched-texels pass relies on it).
 template <class M>
+void texelCorners(M& m, const DecalConstants<M>& c, const typename M::f4 q[2], typename M::f4 g[2],
+                  typename M::f4 lower[2], typename M::f4 upper[2]) {
+  const auto& k = c.k;
+  for (int a = 0; a < 2; ++a) {
+    g[a] = clamp(m, m.msub(q[a], c.scale[a], k.half), k.zero, c.texMax[a]);
+    lower[a] = m.convtf(m.convts(g[a]));  // floor: g >= 0
+    upper[a] = m.min(m.add(lower[a], k.one), c.texMax[a]);
+  }
+}
+
+template <bool kCorners, class M>
 DecalPoint<M> decalPoint(M& m, const DecalConstants<M>& c, const TileView& t, std::uint32_t row,
                          std::uint32_t iteration, const typename M::f4 rowB[3],
                          const typename M::f4& rx) {
@@ -94,7 +116,7 @@ DecalPoint<M> decalPoint(M& m, const DecalConstants<M>& c, const TileView& t, st
   const auto classes = m.shuffle(source, source, c.classPattern);
   const auto receiver = m.cmpgt(c.notReceiver, depth);
   const auto d = m.sel(k.zero, depth, receiver);
-  typename M::f4 q[3];
+  auto& q = p.q;
   for (int i = 0; i < 3; ++i) q[i] = m.madd(d, m.madd(c.m0[i], rx, rowB[i]), c.t[i]);
   auto outside = m.bitOr(m.cmpgt(k.zero, q[0]), m.cmpgt(q[0], k.one));
   outside = m.bitOr(outside, m.bitOr(m.cmpgt(k.zero, q[1]), m.cmpgt(q[1], k.one)));
@@ -102,11 +124,7 @@ DecalPoint<M> decalPoint(M& m, const DecalConstants<M>& c, const TileView& t, st
   const auto self = m.nor(m.cmpgt(c.selfFirst, classes), m.cmpgt(classes, c.selfLast));
   const auto excluded = m.andc(self, c.receiveSelf);
   p.live = m.andc(m.andc(receiver, outside), excluded);
-  for (int a = 0; a < 2; ++a) {
-    p.g[a] = clamp(m, m.msub(q[a], c.scale[a], k.half), k.zero, c.texMax[a]);
-    p.lower[a] = m.convtf(m.convts(p.g[a]));  // floor: g >= 0
-    p.upper[a] = m.min(m.add(p.lower[a], k.one), c.texMax[a]);
-  }
+  if constexpr (kCorners) texelCorners(m, c, q, p.g, p.lower, p.upper);
   p.w = q[2];
   return p;
 }
@@ -168,10 +186,10 @@ TexelWindow touchedTexels(M& m, const DecalConstants<M>& c, const TileView& t,
       for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
         const auto rx = m.madd(px, rayScaleX, rayBiasX);
         px = m.add(px, step);
-        const DecalPoint<M> p = decalPoint(m, c, t, r, i, rowB, rx);
+        const DecalPoint<M> p = decalPoint<false>(m, c, t, r, i, rowB, rx);
         for (int a = 0; a < 2; ++a) {
-          lo[a] = m.min(lo[a], m.sel(big, p.lower[a], p.live));
-          hi[a] = m.max(hi[a], m.sel(none, p.upper[a], p.live));
+          lo[a] = m.min(lo[a], m.sel(big, p.q[a], p.live));
+          hi[a] = m.max(hi[a], m.sel(none, p.q[a], p.live));
         }
         auto& live = blockLive[i - range.iterationBegin];
         live = m.bitOr(live, p.live);
@@ -195,14 +213,21 @@ TexelWindow touchedTexels(M& m, const DecalConstants<M>& c, const TileView& t,
         w.blocks.push_back({range.rowBegin, range.rowEnd, i, i + 1});
     }
   }
-  const float x1 = decal_detail::reduce(m, hi[0], true);
-  m.branch(false, x1 < 0);
-  if (x1 < 0) return w;
+  // A covered receiver has s in [0, 1]: the largest is below 0 when none is.
+  const bool covered = decal_detail::reduce(m, hi[0], true) >= 0;
+  m.branch(false, !covered);
+  if (!covered) return w;
   w.any = true;
-  w.x0 = static_cast<std::uint32_t>(decal_detail::reduce(m, lo[0], false));
-  w.y0 = static_cast<std::uint32_t>(decal_detail::reduce(m, lo[1], false));
-  w.x1 = static_cast<std::uint32_t>(x1);
-  w.y1 = static_cast<std::uint32_t>(decal_detail::reduce(m, hi[1], true));
+  // The corners of the extreme positions bound those of every covered receiver (texelCorners
+  // is monotonic). A lane that saw none holds a sentinel whose corners do not widen the bounds:
+  // big gives texMax, -1 gives corner 0 and 1 (no more than a covered receiver's upper corner).
+  typename M::f4 g[2], lower[2], upper[2], ignored[2];
+  texelCorners(m, c, lo, g, lower, ignored);
+  texelCorners(m, c, hi, g, ignored, upper);
+  w.x0 = static_cast<std::uint32_t>(decal_detail::reduce(m, lower[0], false));
+  w.y0 = static_cast<std::uint32_t>(decal_detail::reduce(m, lower[1], false));
+  w.x1 = static_cast<std::uint32_t>(decal_detail::reduce(m, upper[0], true));
+  w.y1 = static_cast<std::uint32_t>(decal_detail::reduce(m, upper[1], true));
   return w;
 }
 
@@ -238,7 +263,7 @@ void evaluateDecal(M& m, const DecalConstants<M>& c, const TileView& t,
              wy1 = m.splats(static_cast<float>(oy + height - 1));
   const auto rowBytes = m.splats(4.0f * width);
   const auto originBias = m.splats(-(4.0f * width * oy + 4.0f * ox));
-  const auto inverse255 = m.splats(1.0f / 255.0f);
+  const auto inverse255 = m.splats(1.0f / 255.0f * 32768.0f);  // of the byte units times 2^-15
   for (const PassRange& range : ranges)
     for (std::uint32_t r = range.rowBegin; r < range.rowEnd; ++r) {
       typename M::f4 rowB[3];
@@ -248,7 +273,7 @@ void evaluateDecal(M& m, const DecalConstants<M>& c, const TileView& t,
       for (std::uint32_t i = range.iterationBegin; i < range.iterationEnd; ++i) {
         const auto rx = m.madd(px, rayScaleX, rayBiasX);
         px = m.add(px, step);
-        const DecalPoint<M> p = decalPoint(m, c, t, r, i, rowB, rx);
+        const DecalPoint<M> p = decalPoint<true>(m, c, t, r, i, rowB, rx);
         // A lane belongs to the window that owns its lower bilinear corner.
         const auto owned = m.nor(m.bitOr(m.cmpgt(ownX0, p.lower[0]), m.cmpgt(p.lower[0], ownX1)),
                                  m.bitOr(m.cmpgt(ownY0, p.lower[1]), m.cmpgt(p.lower[1], ownY1)));
@@ -264,16 +289,54 @@ void evaluateDecal(M& m, const DecalConstants<M>& c, const TileView& t,
             m.asU4(m.convts(m.add(row1, col0))), m.asU4(m.convts(m.add(row1, col1)))};
         std::array<typename M::u4, 4> texel;
         for (int n = 0; n < 4; ++n) texel[n] = m.gather4(texels, offsets[n]);
-        // Bilinear per layer, in byte units.
-        typename M::f4 layer[4];
-        for (int l = 0; l < 4; ++l) {
-          const unsigned shift = 8 * decal_detail::kLayerChannel[l];
-          typename M::f4 v[4];
-          for (int n = 0; n < 4; ++n) v[n] = m.convtf(m.bitAnd(m.sr(texel[n], shift), c.low8));
-          const auto top = m.madd(fx, m.sub(v[1], v[0]), v[0]);
-          const auto bottom = m.madd(fx, m.sub(v[3], v[2]), v[2]);
-          layer[l] = m.madd(fy, m.sub(bottom, top), top);
-        }
+        // Bilinear per layer, in byte units scaled by 2^-15: a texel byte v becomes the float
+        // 1 + v / 2^15 by one shuffle (odd pipe), and l - 1 = v / 2^15 and the differences are
+        // exact, so every value below has the bits of the byte-unit value times 2^-15 (as in
+        // evaluateFieldPass). Software-pipelined over the layers: layer l's shuffles issue
+        // alternating with layer l-1's subtractions and lerps (even pipe), so they dual-issue.
+        typename M::f4 layer[4], corner[2][4], d01, a0, d23, a2, top, bottom, rise;
+        auto& b = m.base();
+        for (int l = 0; l <= 4; ++l)
+          for (int e = 0; e < 8; ++e) {
+            const bool even = l > 0, odd = l < 4 && e < 4;
+            if (!even && !odd) break;
+            m.interleave(
+                [&](int u) {
+                  if (!even) return;
+                  const auto* v = corner[(l - 1) % 2];
+                  switch (e) {
+                    case 0:
+                      d01[u] = b.sub(v[1][u], v[0][u]);
+                      break;
+                    case 1:
+                      a0[u] = b.sub(v[0][u], k.one[u]);
+                      break;
+                    case 2:
+                      d23[u] = b.sub(v[3][u], v[2][u]);
+                      break;
+                    case 3:
+                      a2[u] = b.sub(v[2][u], k.one[u]);
+                      break;
+                    case 4:
+                      top[u] = b.madd(fx[u], d01[u], a0[u]);
+                      break;
+                    case 5:
+                      bottom[u] = b.madd(fx[u], d23[u], a2[u]);
+                      break;
+                    case 6:
+                      rise[u] = b.sub(bottom[u], top[u]);
+                      break;
+                    default:
+                      layer[l - 1][u] = b.madd(fy[u], rise[u], top[u]);
+                  }
+                },
+                [&](int u) {
+                  if (!odd) return;
+                  const int ch = decal_detail::kLayerChannel[l];
+                  corner[l % 2][e][u] =
+                      b.asF4(b.shuffle(texel[e][u], c.oneBits[u], c.channel[ch][u]));
+                });
+          }
         // layerOcclusion: linear between the layers at w = k / 4 and 0 at w = 1; below the
         // plane the plane layer fades to 0 over kDecalBelow.
         const auto x = m.mul(p.w, c.fourF);
