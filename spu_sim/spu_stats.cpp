@@ -57,6 +57,12 @@ SpuFrameStats::Totals SpuFrameStats::totals() const {
         t.dmaWaitCycles += j.dmaWaitCycles;
         t.evaluateCycles += j.evaluateCycles;
         t.pixelFieldsEvaluated += j.tile.pixelFieldsEvaluated;
+        t.tilesWithDecals += j.tile.decalsApplied > 0;
+        t.decalBlocksFetched += j.tile.decalBlocksFetched;
+        t.decalBlockBytes += j.tile.decalBlockBytes;
+        t.decalDmaBytes += j.tile.decalBlockBytes + j.tile.decalTableBytes;
+        t.decalCycles += j.tile.decalCycles;
+        t.decalPixelsEvaluated += j.tile.decalPixelsEvaluated;
         t.lsHighWater = std::max(t.lsHighWater, j.lsHighWater);
     }
     return t;
@@ -84,6 +90,14 @@ nlohmann::json toJson(const SpuFrameStats& s) {
                         {"compute_cycles", j.computeCycles},
                         {"evaluate_cycles", j.evaluateCycles},
                         {"pixel_fields_evaluated", j.tile.pixelFieldsEvaluated},
+                        {"decals_survived", j.tile.decalsSurvived},
+                        {"decals_applied", j.tile.decalsApplied},
+                        {"decal_blocks_fetched", j.tile.decalBlocksFetched},
+                        {"decal_block_bytes", j.tile.decalBlockBytes},
+                        {"decal_dma_bytes", j.tile.decalBlockBytes + j.tile.decalTableBytes},
+                        {"decal_cycles", j.tile.decalCycles},
+                        {"decal_rectangle_pixels", j.tile.decalRectanglePixels},
+                        {"decal_pixels_evaluated", j.tile.decalPixelsEvaluated},
                         {"dma_wait_cycles", j.dmaWaitCycles},
                         {"queue_stall_cycles", j.queueStallCycles},
                         {"start_cycle", j.start},
@@ -129,6 +143,12 @@ nlohmann::json toJson(const SpuFrameStats& s) {
               {"dma_wait_cycles", t.dmaWaitCycles},
               {"evaluate_cycles", t.evaluateCycles},
               {"pixel_fields_evaluated", t.pixelFieldsEvaluated},
+              {"tiles_with_decals", t.tilesWithDecals},
+              {"decal_blocks_fetched", t.decalBlocksFetched},
+              {"decal_block_bytes", t.decalBlockBytes},
+              {"decal_dma_bytes", t.decalDmaBytes},
+              {"decal_cycles", t.decalCycles},
+              {"decal_pixels_evaluated", t.decalPixelsEvaluated},
               {"ls_high_water_bytes", t.lsHighWater}}},
             {"per_spu", spus},
             {"jobs", jobs}};

@@ -44,6 +44,11 @@ struct SpuFrameStats {
         double computeCycles = 0, dmaWaitCycles = 0;
         double evaluateCycles = 0;
         std::uint64_t pixelFieldsEvaluated = 0;
+        // Decals (decal_pass.h): tiles where one was applied, blocks and bytes moved for them
+        // (DXT5 blocks, and the cull table and records), compute of the decal passes.
+        std::uint32_t tilesWithDecals = 0;
+        std::uint64_t decalBlocksFetched = 0, decalBlockBytes = 0, decalDmaBytes = 0;
+        std::uint64_t decalCycles = 0, decalPixelsEvaluated = 0;
         std::uint32_t lsHighWater = 0;  // the largest of the jobs'
     };
     Totals totals() const;

@@ -13,6 +13,9 @@
 #include "spu_sim/dxt5_decode.h"
 #include "spu_sim/engine_tests/test_scenes.h"
 #include "spu_sim/frame_memory.h"
+#include "spu_sim/spu_stats.h"
+
+#include <nlohmann/json.hpp>
 
 namespace aof::spu {
 namespace {
@@ -178,6 +181,53 @@ TEST(SpuDecals, ADecalOffScreenIsNeverFetchedAndBlocksCountAgainstTheStore) {
         if (const auto* dma = std::get_if<DmaCommandOp>(&op.op)) {
           EXPECT_EQ(dma->label.find("decal"), std::string::npos) << engine->traces()[j].label;
         }
+}
+
+// --stats: each job's decal bytes are those of its decal DMA (cull table, records, blocks; the
+// trace's commands labelled "decal"), 16 per DXT5 block, its decal cycles those of its decal
+// compute segments, and the frame's decal totals their sums.
+TEST(SpuDecals, TheStatsCountEachJobsDecalBytesBlocksAndCycles) {
+  const test::BakedScene& baked = bakedScene("street");
+  const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
+  const apply::FieldSet fields =
+      apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+  SpuEngineOptions o;
+  o.tile = 32;
+  auto engine = makeSpuEngine(o);
+  engine->prepare(g, fields, apply::ApplySettings{});
+  engine->run();
+  const SpuFrameStats& stats = engine->stats();
+  const nlohmann::json json = toJson(stats);
+  std::uint64_t bytes = 0, blocks = 0, cycles = 0;
+  std::uint32_t tiles = 0;
+  for (std::size_t j = 0; j < stats.jobs.size(); ++j) {
+    const SpuJobStats& s = stats.jobs[j];
+    std::uint64_t dmaBytes = 0, computeCycles = 0;
+    for (const TraceOp& op : engine->traces()[j].ops) {
+      if (const auto* dma = std::get_if<DmaCommandOp>(&op.op);
+          dma && dma->label.starts_with("decal"))
+        dmaBytes += dma->size;
+      if (const auto* c = std::get_if<ComputeOp>(&op.op);
+          c && c->label.find("decal") != std::string::npos)
+        computeCycles += c->cycles;
+    }
+    EXPECT_EQ(s.tile.decalBlockBytes + s.tile.decalTableBytes, dmaBytes) << s.label;
+    EXPECT_EQ(s.tile.decalBlockBytes, 16u * s.tile.decalBlocksFetched) << s.label;
+    EXPECT_EQ(s.tile.decalCycles, computeCycles) << s.label;
+    EXPECT_EQ(json["jobs"][j]["decal_dma_bytes"].get<std::uint64_t>(), dmaBytes) << s.label;
+    EXPECT_EQ(json["jobs"][j]["decal_blocks_fetched"].get<std::uint64_t>(),
+              s.tile.decalBlocksFetched);
+    bytes += dmaBytes;
+    blocks += s.tile.decalBlocksFetched;
+    cycles += computeCycles;
+    tiles += s.tile.decalsApplied > 0;
+  }
+  EXPECT_GT(blocks, 0u);
+  EXPECT_GT(tiles, 0u);
+  EXPECT_EQ(json["totals"]["decal_dma_bytes"].get<std::uint64_t>(), bytes);
+  EXPECT_EQ(json["totals"]["decal_blocks_fetched"].get<std::uint64_t>(), blocks);
+  EXPECT_EQ(json["totals"]["decal_cycles"].get<std::uint64_t>(), cycles);
+  EXPECT_EQ(json["totals"]["tiles_with_decals"].get<std::uint32_t>(), tiles);
 }
 
 }  // namespace
