@@ -33,7 +33,7 @@ struct BakeOptions {
   double resScale = 1.0;  // multiplies every object's resolution (report sweeps)
   gl::Backend backend = gl::Backend::Auto;
   int threads = 1;
-  Method method = Method::Naive;
+  Method method = Method::Raster;
   double lodErrorTexels = 0.5;  // raster: simplified meshes where their error stays under this
   double refineTolerance = 0.0;  // --refine: FieldBakeRequest::refineTolerance (0 = off)
   Boundary boundary = Boundary::Fade;

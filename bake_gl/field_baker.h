@@ -25,7 +25,7 @@ struct FieldBakeRequest {
   Box box;
   int cube = 32;
   Boundary boundary = Boundary::Fade;
-  Method method = Method::Naive;
+  Method method = Method::Raster;
   double lodErrorTexels = 0.5;  // raster: coarser meshes where their error stays under this
   // raster: RasterCulling (raster_renderer.h); off only to measure what each saves
   bool cullBackFaces = true;
