@@ -47,7 +47,7 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
 }
 
 // Back faces of closed components are culled only for eyes outside all of them; the cone
-// sums and the interior test stay what the full draw gives.  The scene mixes a closed box, a
+// sums (bit for bit, outside) and the interior test stay what the full draw gives.  The scene mixes a closed box, a
 // closed sphere placed through a mirror (its winding reversed by append), a ground quad
 // (open: never culled) and an inside-out box (closed but inward-facing: never culled).
 TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
@@ -82,9 +82,9 @@ TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
     EXPECT_EQ(isInterior(full[i]), isInterior(culled[i])) << i;
     interior += isInterior(full[i]) ? 1 : 0;
     if (isInterior(full[i])) continue;  // its sums are replaced by the fix-up
-    EXPECT_NEAR(full[i].covered, culled[i].covered, 1e-3) << i;
-    EXPECT_NEAR(full[i].backFacing, culled[i].backFacing, 1e-3) << i;
-    EXPECT_LT(glm::length(full[i].weightedDirection - culled[i].weightedDirection), 1e-3) << i;
+    // Outside, the culled back faces were hidden by the front faces in front of them: every
+    // texel, so every sum, is the same.
+    EXPECT_EQ(0, std::memcmp(&full[i], &culled[i], sizeof(ConeSums))) << i;
   }
   EXPECT_GE(interior, 3u);
   EXPECT_EQ(fullStats.voxelsCullingBackFaces, 0u);
