@@ -3,7 +3,7 @@
 //     the rasteriser's throughput on plain instanced triangles of the bake's size
 //   bake_bench voxels SCENE [--object NAME]... [--res X,Y,Z] [--cube N] [--gl B] [--threads N]
 //                     [--methods
-//                     M[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0],...]
+//                     M[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0][:edgecull=0],...]
 //                     [--lod-error E]
 //                     [--truth-cube N]
 //     each method through bakeField over the scene's fields: voxels/s, the error in A against
@@ -235,6 +235,7 @@ int voxels(const Args& a) {
     for (size_t m = 0; m < a.methods.size(); ++m) {
       FieldBakeRequest req{.object = &p.geometry, .res = p.res, .box = p.box, .cube = p.cube};
       // LABEL: METHOD[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0]
+      //        [:edgecull=0]
       const std::string& label = a.methods[m];
       req.method = parseMethod(label.substr(0, label.find(':'))).value_or(Method::Raster);
       req.lodErrorTexels = a.lodError;
@@ -252,6 +253,8 @@ int voxels(const Args& a) {
           req.cullBackFaces = false;
         else if (opt == "conecull=0")
           req.cullCones = false;
+        else if (opt == "edgecull=0")
+          req.cullEdges = false;
         else if (opt == "samplecull=0")
           req.cullSampleless = false;
         else

@@ -180,7 +180,8 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
                                           &stats[static_cast<size_t>(worker)],
                                           {.backFaces = req.cullBackFaces,
                                            .cones = req.cullCones,
-                                           .sampleless = req.cullSampleless});
+                                           .sampleless = req.cullSampleless,
+                                           .edges = req.cullEdges});
             break;
           case Method::Raycast:
             renderer = makeRaycastRenderer(*req.object, req.cube);

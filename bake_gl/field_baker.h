@@ -31,6 +31,7 @@ struct FieldBakeRequest {
   bool cullBackFaces = true;
   bool cullCones = true;
   bool cullSampleless = true;
+  bool cullEdges = true;
   // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
   // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and
   // weighted direction, over 2 pi) all lie within this of each other is interpolated from

@@ -47,9 +47,9 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
 }
 
 // Back faces of closed components are culled only for eyes outside all of them; the cone
-// sums (bit for bit, outside) and the interior test stay what the full draw gives.  The scene mixes a closed box, a
-// closed sphere placed through a mirror (its winding reversed by append), a ground quad
-// (open: never culled) and an inside-out box (closed but inward-facing: never culled).
+// sums (bit for bit, outside) and the interior test stay what the full draw gives.  The scene mixes
+// a closed box, a closed sphere placed through a mirror (its winding reversed by append), a ground
+// quad (open: never culled) and an inside-out box (closed but inward-facing: never culled).
 TEST(RasterBake, BackFaceCullingKeepsTheSumsAndTheInterior) {
   auto ctx = gl::createContext(gl::Backend::Egl);
   TriangleMesh mesh = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});
@@ -104,8 +104,18 @@ TEST(RasterBake, TrianglesWithoutSamplesDroppedBitExactly) {
   RasterStats fullStats, droppedStats;
   makeRasterRenderer(*ctx, mesh, 16, 0.0, &fullStats, {.backFaces = false, .sampleless = false})
       ->render(eyes, full);
-  makeRasterRenderer(*ctx, mesh, 16, 0.0, &droppedStats, {.backFaces = false, .sampleless = true})
+  makeRasterRenderer(*ctx, mesh, 16, 0.0, &droppedStats,
+                     {.backFaces = false, .sampleless = true, .edges = false})
       ->render(eyes, dropped);
+  // Also those whose few texel centres all lie outside one of their edges.
+  std::vector<ConeSums> edges(eyes.size());
+  RasterStats edgeStats;
+  makeRasterRenderer(*ctx, mesh, 16, 0.0, &edgeStats, {.backFaces = false, .sampleless = true})
+      ->render(eyes, edges);
+  EXPECT_EQ(0, std::memcmp(full.data(), edges.data(), full.size() * sizeof(ConeSums)));
+  EXPECT_GT(edgeStats.trianglesWithoutSamples, droppedStats.trianglesWithoutSamples);
+  EXPECT_EQ(edgeStats.trianglesSubmitted + edgeStats.trianglesWithoutSamples,
+            fullStats.trianglesSubmitted);
   EXPECT_EQ(0, std::memcmp(full.data(), dropped.data(), full.size() * sizeof(ConeSums)));
   EXPECT_EQ(fullStats.trianglesWithoutSamples, 0u);
   EXPECT_GT(droppedStats.trianglesWithoutSamples * 2, fullStats.trianglesSubmitted);

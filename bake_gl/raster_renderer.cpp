@@ -484,19 +484,40 @@ class RasterRenderer final : public ConeRenderer {
     return outsideLevel_[l] == 1;
   }
 
-  // Whether the box of three projected corners holds a sample of the tile on both axes, with a
-  // margin for GL's own rounding and sub-pixel snapping (a few 1/256 px): never drops a
-  // triangle GL would sample.
+  // Whether a triangle's three projected corners may cover a sample of the tile, with a margin
+  // for GL's own rounding and sub-pixel snapping (a few 1/256 px), so that it never drops a
+  // triangle GL would sample: false when their box holds no sample on one axis, or when it
+  // holds a few and each lies clearly outside one of the triangle's edges.
   bool holdsSamples(uint32_t a, uint32_t b, uint32_t c) const {
     constexpr float kMargin = 1.0f / 64.0f;
-    const glm::vec2 lo = glm::min(glm::min(tile_[a], tile_[b]), tile_[c]) - (0.5f + kMargin);
-    const glm::vec2 hi = glm::max(glm::max(tile_[a], tile_[b]), tile_[c]) - (0.5f - kMargin);
-    // The first sample index at or above lo, clamped to the tile, must not pass hi.
+    const glm::vec2 pa = tile_[a], pb = tile_[b], pc = tile_[c];
+    const glm::vec2 lo = glm::min(glm::min(pa, pb), pc) - (0.5f + kMargin);
+    const glm::vec2 hi = glm::max(glm::max(pa, pb), pc) - (0.5f - kMargin);
+    glm::ivec2 first, last;
     for (int axis = 0; axis < 2; ++axis) {
-      const float first = std::max(0.0f, std::ceil(lo[axis]));
-      if (first > hi[axis] || first > static_cast<float>(n_ - 1)) return false;
+      first[axis] = static_cast<int>(std::max(0.0f, std::ceil(lo[axis])));
+      last[axis] = static_cast<int>(std::min(static_cast<float>(n_ - 1), std::floor(hi[axis])));
+      if (first[axis] > last[axis]) return false;
     }
-    return true;
+    if (!culling_.edges) return true;
+    const glm::ivec2 count = last - first + 1;
+    if (count.x * count.y > 4) return true;
+    auto cross = [](const glm::vec2& u, const glm::vec2& v) { return u.x * v.y - u.y * v.x; };
+    const float area = cross(pb - pa, pc - pa);
+    if (std::abs(area) < 1e-6f) return true;  // nearly edge-on: left to GL
+    const float side = area > 0.0f ? 1.0f : -1.0f;
+    const std::array<glm::vec2, 3> from{pa, pb, pc}, edge{pb - pa, pc - pb, pa - pc};
+    std::array<float, 3> slack;  // an edge's margin in its function's units
+    for (int e = 0; e < 3; ++e) slack[e] = kMargin * glm::length(edge[e]);
+    for (int y = first.y; y <= last.y; ++y)
+      for (int x = first.x; x <= last.x; ++x) {
+        const glm::vec2 sample(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+        bool outside = false;
+        for (int e = 0; e < 3 && !outside; ++e)
+          outside = side * cross(edge[e], sample - from[e]) < -slack[e];
+        if (!outside) return true;
+      }
+    return false;
   }
 
   // A triangle listed in several cells is drawn from the first of them that chose its level.

@@ -37,6 +37,7 @@ struct RasterCulling {
   bool backFaces = true;   // closed components' back faces, for voxels outside them
   bool cones = true;       // with backFaces: whole clusters by their normal cones first
   bool sampleless = true;  // triangles whose projection holds no texel centre
+  bool edges = true;       // with sampleless: also those whose few centres lie outside an edge
 };
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
