@@ -10,6 +10,10 @@
 // of those components are not drawn, since none of them can be the nearest surface there;
 // voxels inside one, or where the ray cannot tell, see everything, so the interior test
 // (which counts back faces) is unchanged.
+// Samples: a triangle whose projection cannot cover a texel centre of its tile (its box holds
+// none, or holds a few that each lie outside one of its edges, with a margin for GL's
+// rounding) is not drawn either.  Both leave every texel, so every sum, as the full draw has
+// it.
 // On llvmpipe the cost is the rasteriser's front end per submitted triangle (vertex shading,
 // setup and binning run on the calling thread), so what matters is how many (triangle, face)
 // pairs reach GL: RasterStats counts them.
