@@ -5,8 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <numeric>
+#include <random>
+
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "spu_sim/simd_math.h"
 #include "spu_sim/unrolled_machine.h"
@@ -135,6 +139,75 @@ TEST(KernelCycles, UnrollingTwoCopiesHidesTheLatency) {
     EXPECT_EQ(c.instructions(), 12u);
     EXPECT_EQ(c.dualIssued, 0u);
     EXPECT_EQ(c.drainedCycles, 31u);
+}
+
+// A box's corners in camera space: centre + rotation (+-half).
+FieldCullRecord turnedBox(const glm::dvec3& centre, const glm::dmat3& rotation, const glm::dvec3& half) {
+    FieldCullRecord r{};
+    for (int c = 0; c < 8; ++c) {
+        const glm::dvec3 corner{(c & 1) ? half.x : -half.x, (c & 2) ? half.y : -half.y, (c & 4) ? half.z : -half.z};
+        const glm::dvec3 p = centre + rotation * corner;
+        r.cornerX[c] = static_cast<float>(p.x);
+        r.cornerY[c] = static_cast<float>(p.y);
+        r.cornerZ[c] = static_cast<float>(p.z);
+    }
+    return r;
+}
+
+bool misses(const FieldCullRecord& r, const TileFrustum& f) {
+    NativeMachine native;
+    Unrolled<NativeMachine, kUnroll> m(native);
+    return fieldMissesTile(m, std::as_bytes(std::span(&r, 1)), f);
+}
+
+// A box turned 45 degrees about the view axis, seen from the front: its screen rectangle and
+// depth range overlap a small frustum near the rectangle's corner, but the frustum lies outside
+// one of the box's faces, which only the box-face planes show.
+TEST(TileJob, TheBoxFacePlanesCullAFrustumBesideATurnedBox) {
+    const double c = std::sqrt(0.5);
+    const glm::dmat3 turn{glm::dvec3{c, c, 0}, glm::dvec3{-c, c, 0}, glm::dvec3{0, 0, 1}};
+    const FieldCullRecord box = turnedBox({0, 0, -10}, turn, {1, 1, 1});  // a diamond of radius 1.41, depth 9..11
+    // Rays with x/d, y/d in [0.11, 0.12] at depths 9..11: inside the diamond's rectangle
+    // (|x|, |y| <= 1.41) but beyond its edge x + y = 1.41 (x + y >= 1.98 at depth 9).
+    EXPECT_TRUE(misses(box, {0.11f, 0.12f, 0.11f, 0.12f, 9.0f, 11.0f}));
+    EXPECT_FALSE(misses(box, {0.05f, 0.06f, 0.05f, 0.06f, 9.0f, 11.0f}));  // x + y <= 1.32 at depth 11: inside
+}
+
+// Conservative: whenever a point of the frustum (a pixel's ray at a depth within the bounds) is
+// inside the box, the box is not culled (and the test does cull the many frustums that miss).
+TEST(TileJob, FieldMissesTileNeverCullsABoxThatHoldsAPointOfTheFrustum) {
+    std::mt19937 random(17);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    int culled = 0, held = 0;
+    for (int trial = 0; trial < 4000; ++trial) {
+        const glm::dvec3 axis = glm::normalize(glm::dvec3(u(random), u(random), u(random)) + glm::dvec3(0, 0, 1e-3));
+        const glm::dmat3 rotation = glm::dmat3(glm::rotate(glm::dmat4(1.0), 3.2 * u(random), axis));
+        const glm::dvec3 half{0.2 + std::abs(u(random)), 0.2 + std::abs(u(random)), 0.05 + 0.3 * std::abs(u(random))};
+        const double rx = 0.3 * u(random), ry = 0.3 * u(random), d = 6 + 2 * u(random);
+        // Beside the frustum, at about its own size from it: hits, near misses and misses.
+        const glm::dvec3 near{(rx + 0.01) * (d + 0.25), (ry + 0.01) * (d + 0.25), -(d + 0.25)};
+        const FieldCullRecord box = turnedBox(near + 1.2 * glm::dvec3(u(random), u(random), u(random)), rotation, half);
+        const TileFrustum f{static_cast<float>(rx), static_cast<float>(rx + 0.02), static_cast<float>(ry),
+                            static_cast<float>(ry + 0.02), static_cast<float>(d),  static_cast<float>(d + 0.5)};
+        const glm::dmat3 objectFromCamera = glm::transpose(rotation);
+        const glm::dvec3 corner0{box.cornerX[0], box.cornerY[0], box.cornerZ[0]};
+        bool inside = false;
+        for (int s = 0; s < 64 && !inside; ++s) {  // a 4 x 4 x 4 grid of the frustum's points
+            const double px = f.rxMin + (f.rxMax - f.rxMin) * (s % 4) / 3.0;
+            const double py = f.ryMin + (f.ryMax - f.ryMin) * (s / 4 % 4) / 3.0;
+            const double pd = f.dMin + (f.dMax - f.dMin) * (s / 16) / 3.0;
+            const glm::dvec3 q = objectFromCamera * (glm::dvec3(px * pd, py * pd, -pd) - corner0);
+            inside = q.x >= 0 && q.y >= 0 && q.z >= 0 && q.x <= 2 * half.x && q.y <= 2 * half.y && q.z <= 2 * half.z;
+        }
+        const bool m = misses(box, f);
+        if (inside) {
+            ++held;
+            EXPECT_FALSE(m) << "trial " << trial;
+        }
+        culled += m;
+    }
+    EXPECT_GT(held, 400);
+    EXPECT_GT(culled, 400);
 }
 
 }  // namespace

@@ -285,7 +285,9 @@ TileFrustum blockFrustum(B& b, const BlockFrustumInputs& in) {
 
 // ---- pass 2: does a field's box miss the tile's frustum? -------------------------------------
 // Separating planes: the box (its 8 corners) misses the tile when all corners lie outside
-// one of the tile's 4 side planes or its near or far depth plane. Conservative.
+// one of the tile's 4 side planes or its near or far depth plane, or when the frustum's 8
+// corners (its outermost rays at its depth bounds) all lie outside one of the box's 6 face
+// planes. Conservative.
 template <class M>
 bool fieldMissesTile(M& m, std::span<const std::byte> cullRecord, const TileFrustum& f) {
     auto& b = m.base();
@@ -299,20 +301,70 @@ bool fieldMissesTile(M& m, std::span<const std::byte> cullRecord, const TileFrus
     const auto depthE = b.constF4(-f.dMin, f.dMax, 1, 1);
     auto sideOut = b.constU4(0xffffffffu, 0xffffffffu, 0xffffffffu, 0xffffffffu);
     auto depthOut = sideOut;
+    auto corners = [&](std::size_t offset) {
+        return std::array{b.loadF4(cullRecord, offset), b.loadF4(cullRecord, offset + 16)};
+    };
+    const auto xs = corners(offsetof(FieldCullRecord, cornerX));
+    const auto ys = corners(offsetof(FieldCullRecord, cornerY));
+    const auto zs = corners(offsetof(FieldCullRecord, cornerZ));
     for (int half = 0; half < 2; ++half) {
-        const auto xs = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerX) + 16 * half);
-        const auto ys = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerY) + 16 * half);
-        const auto zs = b.loadF4(cullRecord, offsetof(FieldCullRecord, cornerZ) + 16 * half);
         for (int lane = 0; lane < 4; ++lane) {
-            const auto x = b.splatLane(xs, lane);
-            const auto y = b.splatLane(ys, lane);
-            const auto z = b.splatLane(zs, lane);
+            const auto x = b.splatLane(xs[half], lane);
+            const auto y = b.splatLane(ys[half], lane);
+            const auto z = b.splatLane(zs[half], lane);
             const auto side = b.madd(sideA, x, b.madd(sideB, y, b.mul(sideC, z)));
             sideOut = b.bitAnd(sideOut, b.cmpgt(zero, side));
             depthOut = b.bitAnd(depthOut, b.cmpgt(zero, b.madd(depthC, z, depthE)));
         }
     }
-    auto any = b.bitOr(sideOut, depthOut);
+    // The box is a parallelepiped in camera space with edges e_i = corner(1 << i) - corner(0),
+    // in lanes i = 0..2 (lane 3: a zero edge, which never separates). The slab of axis i is
+    // n_i . p in [n_i . c0 + min(0, n_i . e_i), n_i . c0 + max(0, n_i . e_i)], with
+    // n_i = e_{i+1} x e_{i+2}, widened by 1e-3 |n_i|_1 (|c0|_1 + sum |e_j|_1) for the rounding
+    // of the corners and of the jobs' own box test.
+    const auto c0x = b.splatLane(xs[0], 0), c0y = b.splatLane(ys[0], 0), c0z = b.splatLane(zs[0], 0);
+    const auto pick = b.constU4(wordShufflePattern(1, 2, 4, 0));
+    const auto ex = b.sub(b.shuffle(xs[0], xs[1], pick), c0x);
+    const auto ey = b.sub(b.shuffle(ys[0], ys[1], pick), c0y);
+    const auto ez = b.sub(b.shuffle(zs[0], zs[1], pick), c0z);
+    const auto r1 = b.constU4(wordShufflePattern(1, 2, 0, 3)), r2 = b.constU4(wordShufflePattern(2, 0, 1, 3));
+    const auto ex1 = b.shuffle(ex, ex, r1), ex2 = b.shuffle(ex, ex, r2);
+    const auto ey1 = b.shuffle(ey, ey, r1), ey2 = b.shuffle(ey, ey, r2);
+    const auto ez1 = b.shuffle(ez, ez, r1), ez2 = b.shuffle(ez, ez, r2);
+    const auto nx = b.msub(ey1, ez2, b.mul(ez1, ey2));
+    const auto ny = b.msub(ez1, ex2, b.mul(ex1, ez2));
+    const auto nz = b.msub(ex1, ey2, b.mul(ey1, ex2));
+    const auto base = b.madd(nz, c0z, b.madd(ny, c0y, b.mul(nx, c0x)));
+    const auto extent = b.madd(nz, ez, b.madd(ny, ey, b.mul(nx, ex)));
+    const auto magnitude = b.splats(std::uint32_t{0x7fffffff});
+    auto abs = [&](auto v) { return b.asF4(b.bitAnd(b.asU4(v), magnitude)); };
+    const auto nAbs = b.add(b.add(abs(nx), abs(ny)), abs(nz));
+    auto eAbs = b.add(b.add(abs(ex), abs(ey)), abs(ez));
+    eAbs = b.add(eAbs, b.shuffle(eAbs, eAbs, b.constU4(wordShufflePattern(2, 3, 0, 1))));
+    eAbs = b.add(eAbs, b.shuffle(eAbs, eAbs, b.constU4(wordShufflePattern(1, 0, 3, 2))));
+    const auto reach = b.add(b.add(b.add(abs(c0x), abs(c0y)), abs(c0z)), eAbs);
+    const auto tol = b.mul(b.mul(nAbs, reach), b.splats(1e-3f));
+    const auto lo = b.sub(b.add(base, b.min(extent, zero)), tol);
+    const auto hi = b.add(b.add(base, b.max(extent, zero)), tol);
+    // The frustum's corners: (rx d, ry d, -d) for rx, ry, d at the frustum's bounds.
+    const auto rxd = b.mul(b.constF4(f.rxMin, f.rxMax, f.rxMin, f.rxMax), b.constF4(f.dMin, f.dMin, f.dMax, f.dMax));
+    const auto ryd = b.mul(b.constF4(f.ryMin, f.ryMax, f.ryMin, f.ryMax), b.constF4(f.dMin, f.dMin, f.dMax, f.dMax));
+    auto below = b.constU4(0xffffffffu, 0xffffffffu, 0xffffffffu, 0xffffffffu);
+    auto above = below;
+    for (int k = 0; k < 2; ++k) {
+        const auto zPart = b.mul(nz, b.splats(k == 0 ? -f.dMin : -f.dMax));
+        const std::array yzPart{b.madd(ny, b.splatLane(ryd, 2 * k), zPart),
+                                b.madd(ny, b.splatLane(ryd, 1 + 2 * k), zPart)};
+        for (int i = 0; i < 2; ++i) {
+            const auto xPart = b.splatLane(rxd, i + 2 * k);
+            for (int j = 0; j < 2; ++j) {
+                const auto d = b.madd(nx, xPart, yzPart[j]);
+                below = b.bitAnd(below, b.cmpgt(lo, d));
+                above = b.bitAnd(above, b.cmpgt(d, hi));
+            }
+        }
+    }
+    auto any = b.bitOr(b.bitOr(sideOut, depthOut), b.bitOr(below, above));
     any = b.bitOr(any, b.shuffle(any, any, b.constU4(wordShufflePattern(2, 3, 0, 1))));
     any = b.bitOr(any, b.shuffle(any, any, b.constU4(wordShufflePattern(1, 0, 3, 2))));
     const bool misses = b.extract(any, 0) != 0;
