@@ -30,7 +30,7 @@ struct SpuEngineOptions {
     double clockGhz = 3.2;
     TimingConfig timing;  // its spuCount and clockHz are taken from spus and clockGhz
     // Count every job's cycles on the CountingMachine (slower on the host) rather than
-    // taking them from the per-loop model (kernel_costs.h); both give the same cycles to ~1%.
+    // taking them from the per-loop model (kernel_costs.h); both give the same cycles (tested).
     bool countCycles = false;
     // Normals and receiver classes are prefetched with the depth (double-buffered) by every
     // tile job; false: fetched only by a tile where a field survives culling, which saves
