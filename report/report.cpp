@@ -28,11 +28,22 @@ struct BakeConfig {
   double resScale;
   int cube;
   Boundary boundary;
+  // The bake method and its shortcuts (issue 8: each shown against its error and time).
+  bake::Method method = bake::Method::Raster;
+  double lodErrorTexels = 0.5;
+  double refineTolerance = 0.0;
   std::string id() const {
-    char b[64];
-    std::snprintf(b, sizeof b, "res%.2f_cube%d_%s", resScale, cube, std::string(toString(boundary)).c_str());
+    char b[160];
+    int n = std::snprintf(b, sizeof b, "res%.2f_cube%d_%s", resScale, cube, std::string(toString(boundary)).c_str());
+    if (method != bake::Method::Raster)
+      n += std::snprintf(b + n, sizeof b - n, "_%s", std::string(bake::toString(method)).c_str());
+    else if (lodErrorTexels != 0.5)
+      n += std::snprintf(b + n, sizeof b - n, "_lod%g", lodErrorTexels);
+    if (refineTolerance > 0) std::snprintf(b + n, sizeof b - n, "_refine%g", refineTolerance);
     return b;
   }
+  bool isMethodStudy() const { return id() != plain().id(); }
+  BakeConfig plain() const { return {resScale, cube, boundary}; }
 };
 
 struct BakedSet {
@@ -55,6 +66,7 @@ struct Row {
   BakeConfig config;
   apply::ApplySettings settings;
   double bakeSeconds = 0, applyMs = 0, bytesPerField = 0;
+  double voxels = 0;
   double simulatedMs = std::nan("");  // engines that simulate a target (spu: PS3 ms)
   double maxDiffFromReference = std::nan("");  // for engines other than the reference
   measure::ImageStats all, self, other;
@@ -98,12 +110,19 @@ class Sweep {
     std::vector<BakeConfig> configs;
     if (o_.quick) {
       configs = {{1.0, 16, Boundary::Fade}, {1.0, 16, Boundary::Max}};
+      configs.push_back({1.0, 16, Boundary::Fade, bake::Method::Raycast});
       defaultConfig_ = configs[0];
     } else {
       for (double s : {0.5, 1.0})
         for (int cube : {16, 32}) configs.push_back({s, cube, Boundary::Fade});
       configs.push_back({1.0, 32, Boundary::Max});
       defaultConfig_ = {1.0, 32, Boundary::Fade};
+      // The other methods and the raster method's shortcuts, at the default resolution and cube.
+      for (bake::Method m : {bake::Method::Naive, bake::Method::Raycast})
+        configs.push_back({1.0, 32, Boundary::Fade, m});
+      configs.push_back({1.0, 32, Boundary::Fade, bake::Method::Raster, 0.0});
+      configs.push_back({1.0, 32, Boundary::Fade, bake::Method::Raster, 2.0});
+      configs.push_back({1.0, 32, Boundary::Fade, bake::Method::Raster, 0.5, 0.02});
     }
     for (const BakeConfig& c : configs) sets_.push_back(bake(c));
 
@@ -114,6 +133,10 @@ class Sweep {
 
     for (const BakedSet& set : sets_) {
       const bool isDefault = set.config.id() == defaultConfig_.id();
+      if (set.config.isMethodStudy()) {  // error against bake time: one model, format and engine
+        for (const View& v : views_) rows_.push_back(measure("method", set, v, apply::ApplySettings{}, engines[0], *ctx));
+        continue;
+      }
       for (const View& v : views_)
         for (OcclusionModel model : {OcclusionModel::Cap, OcclusionModel::Cone})
           for (apply::FieldFormat format : {apply::FieldFormat::Rgba8, apply::FieldFormat::Float})
@@ -183,6 +206,9 @@ class Sweep {
     b.resScale = c.resScale;
     b.cube = c.cube;
     b.boundary = c.boundary;
+    b.method = c.method;
+    b.lodErrorTexels = c.lodErrorTexels;
+    b.refineTolerance = c.refineTolerance;
     b.backend = o_.backend;
     const auto start = Clock::now();
     const bake::BakeSummary summary = bake::bakeScene(scene_, b);
@@ -212,6 +238,7 @@ class Sweep {
     r.config = set.config;
     r.settings = s;
     r.bakeSeconds = set.bakeSeconds;
+    r.voxels = static_cast<double>(set.voxels);
     r.bytesPerField = s.format == apply::FieldFormat::Rgba8 ? set.rgba8Bytes : set.floatBytes;
     const apply::FieldSet fields = apply::loadFieldSet(scene_, set.dir, s.format);
     std::unique_ptr<apply::Engine> engine = e.make(ctx);
@@ -268,7 +295,8 @@ class Sweep {
   void writeCsv() {
     std::ostringstream out;
     out << "section,camera,engine,res_scale,cube,boundary,model,format,normal_offset,offset_scope,bake_s,apply_ms,"
-           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other,simulated_ms,max_diff_reference\n";
+           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other,simulated_ms,max_diff_reference,method,"
+           "lod_error,refine,voxels\n";
     for (const Row& r : rows_) {
       out << r.section << "," << r.camera << "," << r.engine << "," << r.config.resScale << "," << r.config.cube << ","
           << toString(r.config.boundary) << "," << apply::toString(r.settings.model) << ","
@@ -277,7 +305,8 @@ class Sweep {
           << fmt(r.bytesPerField, 0) << "," << fmt(r.all.mae, 5) << "," << fmt(r.all.rmse, 5) << ","
           << fmt(r.all.bias, 5) << "," << fmt(r.all.p99, 5) << "," << fmt(r.all.max, 5) << "," << r.all.count << ","
           << fmt(r.self.mae, 5) << "," << fmt(r.other.mae, 5) << "," << fmt(r.simulatedMs, 4) << ","
-          << fmt(r.maxDiffFromReference, 5) << "\n";
+          << fmt(r.maxDiffFromReference, 5) << "," << bake::toString(r.config.method) << ","
+          << r.config.lodErrorTexels << "," << r.config.refineTolerance << "," << r.voxels << "\n";
     }
     writeFileAtomically(o_.outDir / "results.csv", out.str());
   }
@@ -317,6 +346,23 @@ class Sweep {
              << fmt(r.applyMs, 2) << " | " << fmt(r.maxDiffFromReference, 5) << " | " << fmt(r.all.mae) << " | "
              << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
     }
+    md << "\n## Bake method and shortcuts: error against bake time (cap, RGBA8, reference)\n\n";
+    md << "At the default resolution and cube. raster is the default method (lod error 0.5 texels, no "
+          "refinement); naive renders six faces per voxel and reads every texel back; raycast casts one Embree "
+          "ray per cubemap texel centre; lod error and refine are the raster method's shortcuts "
+          "(`--lod-error`, `--refine`). Bake seconds include the decals, which every row bakes alike.\n\n";
+    md << "| camera | method | lod error | refine | bake s | voxels/s | MAE | RMSE | MAE self | MAE other |\n"
+          "|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const Row& r : rows_)
+      if ((r.section == "method" || (r.section == "sweep" && r.config.id() == defaultConfig_.id() &&
+                                     r.engine == "reference" && r.settings.model == OcclusionModel::Cap &&
+                                     r.settings.format == apply::FieldFormat::Rgba8)))
+        md << "| " << r.camera << " | " << bake::toString(r.config.method) << " | "
+           << (r.config.method == bake::Method::Raster ? fmt(r.config.lodErrorTexels, 2) : "-") << " | "
+           << (r.config.method == bake::Method::Raster ? fmt(r.config.refineTolerance, 3) : "-") << " | "
+           << fmt(r.bakeSeconds, 2) << " | "
+           << fmt(r.bakeSeconds > 0 ? r.voxels / r.bakeSeconds : 0.0, 0) << " | " << fmt(r.all.mae) << " | "
+           << fmt(r.all.rmse) << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
     md << "\n## Normal offset (cap, RGBA8, reference, default bake)\n\n";
     md << "| camera | offset (voxels) | applied to | MAE self | MAE other | MAE all |\n|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)

@@ -184,6 +184,13 @@ class ApplyCli(unittest.TestCase):
         engines = {r["engine"] for r in rows}
         self.assertTrue({"reference", "gl"} <= engines)
         self.assertTrue(all(float(r["mae"]) >= 0 for r in rows if r["mae"] != "-"))
+        # Error against bake time per bake method: the default raster bake and a raycast bake.
+        methods = {r["method"] for r in rows if r["section"] in ("sweep", "method")}
+        self.assertTrue({"raster", "raycast"} <= methods, methods)
+        raycast = [r for r in rows if r["section"] == "method" and r["method"] == "raycast"]
+        self.assertTrue(raycast and all(float(r["bake_s"]) > 0 and float(r["voxels"]) > 0 for r in raycast))
+        with open(os.path.join(out, "report.md")) as f:
+            self.assertIn("## Bake method and shortcuts", f.read())
 
 
 if __name__ == "__main__":
