@@ -5,9 +5,11 @@
 #include <optional>
 #include <sstream>
 
+#include "spu_sim/block_cull.h"
 #include "spu_sim/compute_segment.h"
 #include "spu_sim/decal_kernels.h"
 #include "spu_sim/decal_table.h"
+#include "spu_sim/dma_list.h"
 #include "spu_sim/dxt5_decode.h"
 
 namespace aof::spu {
@@ -15,31 +17,6 @@ namespace {
 
 constexpr std::uint32_t kTagDecalInputs = 8;  // cull table, records
 constexpr std::uint32_t kTagDecalBlocks = 9;
-
-std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) {
-  return (v + d - 1) / d;
-}
-Ea highWord(Ea ea) {
-  return ea & 0xFFFF'FFFF'0000'0000ull;
-}
-std::uint32_t lowWord(Ea ea) {
-  return static_cast<std::uint32_t>(ea);
-}
-
-std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer,
-                                          const std::vector<DmaListElement>& list) {
-  const std::span<DmaListElement> all = ls.span<DmaListElement>(buffer);
-  std::copy(list.begin(), list.end(), all.begin());
-  return all.first(list.size());
-}
-
-void appendChunks(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes) {
-  for (std::uint32_t done = 0; done < bytes;) {
-    const std::uint32_t size = std::min(bytes - done, kMaxDmaTransferBytes);
-    out.push_back({size, lowWord(ea + done)});
-    done += size;
-  }
-}
 
 // Windows over the touched texels, each of at most `budget` bytes of blocks, decoded texels
 // and list: the whole when it fits, else bands of block rows, else of block rows and columns.
@@ -84,77 +61,6 @@ std::vector<DecalWindow> planDecalWindows(const TexelWindow& touched, std::uint3
   return out;
 }
 
-// The survivors culled again per block (kBlockRows rows by one iteration) against the block's
-// frustum and depth bounds, as the fields are (tile_job.cpp, "per-block culling"): a decal's
-// kernels run only over the blocks that may reach its region; one none reaches is dropped.
-// The block bounds are scratch of the caller's.
-template <SpuMachine B, class S>
-void cullPerBlock(Unrolled<B, kUnroll>& m, Segments<B>& segment, Mfc& mfc, const DecalTile& tile,
-                  const TileView& view, std::span<const std::byte> tableBytes,
-                  std::vector<S>& survivors) {
-  LocalStore& ls = mfc.localStore();
-  PassRange all = survivors[0].range;
-  for (const S& s : survivors) {
-    all.rowBegin = std::min(all.rowBegin, s.range.rowBegin);
-    all.rowEnd = std::max(all.rowEnd, s.range.rowEnd);
-    all.iterationBegin = std::min(all.iterationBegin, s.range.iterationBegin);
-    all.iterationEnd = std::max(all.iterationEnd, s.range.iterationEnd);
-  }
-  const std::uint32_t br0 = all.rowBegin / kBlockRows, br1 = ceilDiv(all.rowEnd, kBlockRows);
-  const LsBuffer blockBounds = ls.allocate(
-      "decal block depth bounds", ceilDiv(tile.height, kBlockRows) * view.iterations * 16, 16);
-  auto rowsOf = [&](std::uint32_t br) {
-    return std::min(tile.height, (br + 1) * kBlockRows) - br * kBlockRows;
-  };
-  segment(
-      "decal block depth bounds",
-      [&] {
-        blockBoundsPass(m, view, ls.span<std::byte>(blockBounds), br0, br1, all.iterationBegin,
-                        all.iterationEnd);
-      },
-      [&](const KernelCosts& k) {
-        return k.blockBoundsCycles(br0, br1, all.iterations(), rowsOf);
-      });
-  const std::span<const float> boundsFloats = ls.span<const float>(blockBounds);
-  const std::span<const std::byte> boundsBytes = ls.span<const std::byte>(blockBounds);
-  CullTally tally;
-  segment(
-      "cull " + std::to_string(survivors.size()) + " decals per block",
-      [&] {
-        for (S& s : survivors)
-          for (std::uint32_t br = s.range.rowBegin / kBlockRows; br * kBlockRows < s.range.rowEnd;
-               ++br) {
-            const std::uint32_t rowBegin = std::max(s.range.rowBegin, br * kBlockRows);
-            const std::uint32_t rowEnd = std::min(s.range.rowEnd, (br + 1) * kBlockRows);
-            for (std::uint32_t i = s.range.iterationBegin; i < s.range.iterationEnd; ++i) {
-              const std::size_t at = 4 * (std::size_t{br} * view.iterations + i);
-              BlockFrustumInputs in;
-              in.bounds = boundsBytes.subspan(4 * at, 16);
-              in.x0 = static_cast<float>(tile.x0 + i * kIterationPixels);
-              in.x1 = static_cast<float>(tile.x0 +
-                                         std::min(tile.width, (i + 1) * kIterationPixels) - 1);
-              in.y0 = static_cast<float>(tile.y0 + br * kBlockRows);
-              in.y1 = static_cast<float>(tile.y0 + br * kBlockRows + rowsOf(br) - 1);
-              in.rayScaleX = view.rayScaleX;
-              in.rayBiasX = view.rayBiasX;
-              in.rayScaleY = view.rayScaleY;
-              in.rayBiasY = view.rayBiasY;
-              const bool empty = !(boundsFloats[at] < kNotReceiverDepth);
-              const Cull c = tally.add(cullBlock(
-                  m, empty, in,
-                  tableBytes.subspan(s.entry * sizeof(FieldCullRecord), sizeof(FieldCullRecord))));
-              if (c != Cull::Hit) continue;
-              if (!s.blocks.empty() && s.blocks.back().rowBegin == rowBegin &&
-                  s.blocks.back().iterationEnd == i)
-                ++s.blocks.back().iterationEnd;
-              else
-                s.blocks.push_back({rowBegin, rowEnd, i, i + 1});
-            }
-          }
-      },
-      [&](const KernelCosts& k) { return k.blockCull.cycles(tally); });
-  std::erase_if(survivors, [](const S& s) { return s.blocks.empty(); });
-}
 
 }  // namespace
 
@@ -182,7 +88,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
   {
     std::vector<DmaListElement> list;
     appendChunks(list, decals.cullTableEa, cullBytes);
-    mfc.getl(cullTable, 0, highWord(decals.cullTableEa), placeList(ls, lists, list),
+    mfc.getl(cullTable, 0, highWord(decals.cullTableEa), placeList(ls, lists, 0, list),
              kTagDecalInputs, "decal cull table");
     mfc.waitTags(1u << kTagDecalInputs);
     summary.tableBytes += cullBytes;
@@ -213,7 +119,11 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
   for (const Survivor& s : survivors)
     summary.rectanglePixels +=
         std::uint64_t{s.range.rows()} * s.range.iterations() * kIterationPixels;
-  if (!survivors.empty()) cullPerBlock(unrolled, segment, mfc, tile, view, tableBytes, survivors);
+  // Culled again per block, as the fields are: a decal's kernels run only over the blocks that
+  // may reach its region.
+  if (!survivors.empty())
+    cullPerBlock(unrolled, segment, ls, tile, view, tableBytes, survivors, "decal block depth bounds",
+                 "decals");
   summary.decalsSurvived = static_cast<std::uint32_t>(survivors.size());
   summary.lsPeak = ls.used();
   ls.release(start);
@@ -232,7 +142,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
                       lowWord(decals.evalTableEa + Ea{s.entry} * sizeof(DecalEvalRecord))});
     const LsBuffer recordList =
         ls.allocate("decal record DMA list", list.size() * sizeof(DmaListElement), 16);
-    mfc.getl(records, 0, highWord(decals.evalTableEa), placeList(ls, recordList, list),
+    mfc.getl(records, 0, highWord(decals.evalTableEa), placeList(ls, recordList, 0, list),
              kTagDecalInputs, "decal records");
     mfc.waitTags(1u << kTagDecalInputs);
     summary.tableBytes += survivors.size() * sizeof(DecalEvalRecord);
@@ -285,7 +195,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
       for (std::uint32_t by = w.y0 / 4; by < w.y0 / 4 + ny; ++by)
         appendChunks(list, rec.blocksEa + Ea{by} * rec.blockPitch + Ea{w.x0 / 4} * kDxt5BlockBytes,
                      nx * kDxt5BlockBytes);
-      mfc.getl(dxt5, 0, highWord(rec.blocksEa), placeList(ls, blockList, list), kTagDecalBlocks,
+      mfc.getl(dxt5, 0, highWord(rec.blocksEa), placeList(ls, blockList, 0, list), kTagDecalBlocks,
                label + " blocks");
       mfc.waitTags(1u << kTagDecalBlocks);
       summary.blocksFetched += nx * ny;

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <sstream>
 
+#include "spu_sim/block_cull.h"
 #include "spu_sim/compute_segment.h"
 #include "spu_sim/decal_pass.h"
+#include "spu_sim/dma_list.h"
 
 namespace aof::spu {
 namespace {
@@ -17,15 +19,6 @@ constexpr std::uint32_t kTagOutput = 4;
 
 std::uint32_t roundUp(std::uint32_t v, std::uint32_t a) {
     return (v + a - 1) / a * a;
-}
-std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) {
-    return (v + d - 1) / d;
-}
-Ea highWord(Ea ea) {
-    return ea & 0xFFFF'FFFF'0000'0000ull;
-}
-std::uint32_t lowWord(Ea ea) {
-    return static_cast<std::uint32_t>(ea);
 }
 
 // How a tile's rows sit in the local store (tile_kernels.h, TileView).
@@ -55,23 +48,6 @@ TileGeometry tileGeometry(const FrameLayout& f, std::uint32_t job) {
     g.accStride = roundUp(std::max(kAccLeadBytes + g.iterations * kIterationBytes, (4 * g.aoQuadwords + 3) * 16), 16);
     g.spareRows = roundUp(g.height, kUnroll) - g.height;
     return g;
-}
-
-// Contiguous [ea, ea + bytes) (quadword aligned, a multiple of 16) in elements of <= 16 KiB.
-void appendChunks(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes) {
-    for (std::uint32_t done = 0; done < bytes;) {
-        const std::uint32_t size = std::min(bytes - done, kMaxDmaTransferBytes);
-        out.push_back({size, lowWord(ea + done)});
-        done += size;
-    }
-}
-
-// Copies a list into its local-store buffer (where the MFC reads lists from) and returns it.
-std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer, std::uint32_t firstElement,
-                                          const std::vector<DmaListElement>& list) {
-    const std::span<DmaListElement> all = ls.span<DmaListElement>(buffer);
-    std::copy(list.begin(), list.end(), all.begin() + firstElement);
-    return all.subspan(firstElement, list.size());
 }
 
 // The tile's frustum, widened a little so that float rounding can only keep a field.
@@ -369,63 +345,11 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
     // ---- cull the survivors again per block (kBlockRows rows by one iteration), against the
     // block's frustum and depth bounds: a field is evaluated only over the blocks it may touch.
     if (!survivors.empty()) {
-        PassRange all = survivors[0].range;
-        for (const Survivor& s : survivors) {
-            all.rowBegin = std::min(all.rowBegin, s.range.rowBegin);
-            all.rowEnd = std::max(all.rowEnd, s.range.rowEnd);
-            all.iterationBegin = std::min(all.iterationBegin, s.range.iterationBegin);
-            all.iterationEnd = std::max(all.iterationEnd, s.range.iterationEnd);
-        }
-        const std::uint32_t br0 = all.rowBegin / kBlockRows, br1 = ceilDiv(all.rowEnd, kBlockRows);
-        const LsBuffer blockBounds =
-            ls.allocate("block depth bounds", ceilDiv(g.height, kBlockRows) * g.iterations * 16, 16);
-        const std::span<std::byte> boundsBytes = ls.span<std::byte>(blockBounds);
-        auto rowsOf = [&](std::uint32_t br) { return std::min(g.height, (br + 1) * kBlockRows) - br * kBlockRows; };
-        segment(
-            "block depth bounds",
-            [&] { blockBoundsPass(m, view, boundsBytes, br0, br1, all.iterationBegin, all.iterationEnd); },
-            [&](const KernelCosts& k) { return k.blockBoundsCycles(br0, br1, all.iterations(), rowsOf); });
-        const std::span<const float> boundsFloats = ls.span<const float>(blockBounds);
-        const std::span<const std::byte> tableBytes = ls.span<const std::byte>(cullTable);
-        CullTally tally;
-        segment(
-            "cull " + std::to_string(survivors.size()) + " fields per block",
-            [&] {
-                for (Survivor& s : survivors) {
-                    for (std::uint32_t br = s.range.rowBegin / kBlockRows; br * kBlockRows < s.range.rowEnd; ++br) {
-                        const std::uint32_t rowBegin = std::max(s.range.rowBegin, br * kBlockRows);
-                        const std::uint32_t rowEnd = std::min(s.range.rowEnd, (br + 1) * kBlockRows);
-                        for (std::uint32_t i = s.range.iterationBegin; i < s.range.iterationEnd; ++i) {
-                            const std::size_t at = 4 * (std::size_t{br} * g.iterations + i);
-                            BlockFrustumInputs in;
-                            in.bounds = ls.span<const std::byte>(blockBounds).subspan(4 * at, 16);
-                            in.x0 = static_cast<float>(g.x0 + i * kIterationPixels);
-                            in.x1 = static_cast<float>(g.x0 + std::min(g.width, (i + 1) * kIterationPixels) - 1);
-                            in.y0 = static_cast<float>(g.y0 + br * kBlockRows);
-                            in.y1 = static_cast<float>(g.y0 + br * kBlockRows + rowsOf(br) - 1);
-                            in.rayScaleX = frame.rayScaleX;
-                            in.rayBiasX = frame.rayBiasX;
-                            in.rayScaleY = frame.rayScaleY;
-                            in.rayBiasY = frame.rayBiasY;
-                            const bool empty = !(boundsFloats[at] < kNotReceiverDepth);
-                            const Cull c = tally.add(cullBlock(
-                                m, empty, in,
-                                tableBytes.subspan(s.entry * sizeof(FieldCullRecord), sizeof(FieldCullRecord))));
-                            if (c != Cull::Hit) continue;
-                            if (!s.blocks.empty() && s.blocks.back().rowBegin == rowBegin &&
-                                s.blocks.back().iterationEnd == i)
-                                ++s.blocks.back().iterationEnd;
-                            else
-                                s.blocks.push_back({rowBegin, rowEnd, i, i + 1});
-                        }
-                    }
-                }
-            },
-            [&](const KernelCosts& k) { return k.blockCull.cycles(tally); });
+        const CullTally tally = cullPerBlock(m, segment, ls, g, view, ls.span<const std::byte>(cullTable), survivors,
+                                             "block depth bounds", "fields");
         summary.blocksTested = static_cast<std::uint32_t>(tally.count(Cull::Outside) + tally.count(Cull::Missed) +
                                                           tally.count(Cull::Hit));
         summary.blocksCulled = static_cast<std::uint32_t>(tally.count(Cull::Outside) + tally.count(Cull::Missed));
-        std::erase_if(survivors, [](const Survivor& s) { return s.blocks.empty(); });
     }
 
     // ---- AO decals (decal_pass.h), multiplied into the AO product before
