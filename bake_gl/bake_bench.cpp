@@ -3,11 +3,12 @@
 //     the rasteriser's throughput on plain instanced triangles of the bake's size
 //   bake_bench voxels SCENE [--object NAME]... [--res X,Y,Z] [--cube N] [--gl B] [--threads N]
 //                     [--methods
-//                     M[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0][:edgecull=0],...]
+//                     M[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0][:edgecull=0][:interiorcull=0],...]
 //                     [--lod-error E]
 //                     [--truth-cube N]
 //     each method through bakeField over the scene's fields: voxels/s, the error in A against
 //     a high-sample truth (raycast at --truth-cube), and the raster method's triangles/s
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -219,14 +220,15 @@ int voxels(const Args& a) {
   std::printf("%zu object(s), %zu triangles; truth: raycast cube %d\n", plans.size(), triangles,
               a.truthCube);
   // tri/voxel: (triangle, face) pairs submitted per rendered voxel; backcull: the share of
-  // rendered voxels outside every closed component (their back faces culled).
-  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s %9s %12s %10s %8s\n", "method", "voxels",
+  // rendered voxels outside every closed component (their back faces culled); inside: the
+  // share of all voxels proven inside one (not rendered, any method).
+  std::printf("%-28s %7s %8s %9s %10s %10s %9s %11s %9s %12s %10s %8s %7s\n", "method", "voxels",
               "rendered", "seconds", "voxels/s", "MAE(A)", "max|dA|", "Mtri/s", "CPU_s",
-              "voxels/CPU_s", "tri/voxel", "backcull");
+              "voxels/CPU_s", "tri/voxel", "backcull", "inside");
   // Objects outer, methods inner: on a shared machine the load drifts, and the methods'
   // ratios should see the same load.
   struct Tally {
-    size_t voxels = 0, rendered = 0, submitted = 0, culling = 0;
+    size_t voxels = 0, rendered = 0, submitted = 0, culling = 0, inside = 0;
     double seconds = 0.0, cpu = 0.0, errorSum = 0.0, errorMax = 0.0;
   };
   std::vector<Tally> tally(a.methods.size());
@@ -235,7 +237,7 @@ int voxels(const Args& a) {
     for (size_t m = 0; m < a.methods.size(); ++m) {
       FieldBakeRequest req{.object = &p.geometry, .res = p.res, .box = p.box, .cube = p.cube};
       // LABEL: METHOD[:lod=E][:refine=T][:cube=N][:cull=0][:backcull=0][:conecull=0][:samplecull=0]
-      //        [:edgecull=0]
+      //        [:edgecull=0][:interiorcull=0]
       const std::string& label = a.methods[m];
       req.method = parseMethod(label.substr(0, label.find(':'))).value_or(Method::Raster);
       req.lodErrorTexels = a.lodError;
@@ -253,6 +255,8 @@ int voxels(const Args& a) {
           req.cullBackFaces = false;
         else if (opt == "conecull=0")
           req.cullCones = false;
+        else if (opt == "interiorcull=0")
+          req.cullInterior = false;
         else if (opt == "edgecull=0")
           req.cullEdges = false;
         else if (opt == "samplecull=0")
@@ -268,6 +272,7 @@ int voxels(const Args& a) {
       t.rendered += r.renderedVoxels;
       t.submitted += r.raster.trianglesSubmitted;
       t.culling += r.raster.voxelsCullingBackFaces;
+      t.inside += r.provenInteriorVoxels;
       t.seconds += r.seconds;
       if (i < truth.size())
         for (size_t v = 0; v < r.field.voxelCount(); ++v) {
@@ -279,12 +284,14 @@ int voxels(const Args& a) {
   }
   for (size_t m = 0; m < a.methods.size(); ++m) {
     const Tally& t = tally[m];
-    std::printf("%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f %9.3f %12.0f %10.0f %8.2f\n",
-                a.methods[m].c_str(), t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
-                truth.empty() ? 0.0 : t.errorSum / t.voxels, t.errorMax,
-                t.submitted / t.seconds / 1e6, t.cpu, t.voxels / t.cpu,
-                static_cast<double>(t.submitted) / static_cast<double>(t.rendered),
-                static_cast<double>(t.culling) / static_cast<double>(t.rendered));
+    std::printf(
+        "%-28s %7zu %8zu %9.3f %10.0f %10.5f %9.4f %11.2f %9.3f %12.0f %10.0f %8.2f %7.2f\n",
+        a.methods[m].c_str(), t.voxels, t.rendered, t.seconds, t.voxels / t.seconds,
+        truth.empty() ? 0.0 : t.errorSum / t.voxels, t.errorMax, t.submitted / t.seconds / 1e6,
+        t.cpu, t.voxels / t.cpu,
+        static_cast<double>(t.submitted) / static_cast<double>(std::max<size_t>(t.rendered, 1)),
+        static_cast<double>(t.culling) / static_cast<double>(std::max<size_t>(t.rendered, 1)),
+        static_cast<double>(t.inside) / static_cast<double>(t.voxels));
   }
   return 0;
 }

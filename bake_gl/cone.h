@@ -26,6 +26,10 @@ struct Cone {
 // axis = normalised weighted mean direction, A = covered / (2 pi) clamped; never NaN.
 Cone toCone(const ConeSums& s);
 
+// What a point inside closed geometry sees: the whole sphere, every nearest surface a back
+// face (what a voxel proven inside gets without a render; isInterior holds).
+ConeSums insideClosedGeometry();
+
 // A voxel whose nearest surface is a back face over more than half the sphere is inside
 // closed geometry (a single open sheet seen from behind covers at most half).
 bool isInterior(const ConeSums& s);

@@ -9,6 +9,7 @@
 #include "bake_gl/naive_renderer.h"
 #include "bake_gl/raster_renderer.h"
 #include "bake_gl/raycast_renderer.h"
+#include "bake_gl/winding.h"
 
 namespace aof::bake {
 
@@ -36,6 +37,26 @@ std::optional<Method> parseMethod(std::string_view s) {
 }
 
 namespace {
+
+// Per voxel centre: 1 where the winding number of the object's closed components proves it
+// inside one.  Its cubemap would show their back faces, or geometry nested in them, and the
+// fix-up replaces it by its neighbours either way; only the nested case differs from what a
+// render would classify (a render that sees nested front faces over half its sphere calls
+// the voxel exterior, and its fully covered cone would leak onto the surface).
+std::vector<uint8_t> provenInsideVoxels(const TriangleMesh& object,
+                                        const std::vector<glm::dvec3>& centres) {
+  std::vector<uint8_t> inside(centres.size(), 0);
+  const Box bounds = object.bounds();
+  const glm::dvec3 origin = bounds.center();
+  const WeldedMesh welded = weldPositions(object, origin);
+  const WindingProbe probe(welded.positions, welded.indices,
+                           closedComponentTriangles(welded.positions, welded.indices),
+                           Box{bounds.min - origin, bounds.max - origin});
+  if (probe.empty()) return inside;
+  for (size_t i = 0; i < centres.size(); ++i)
+    inside[i] = probe.side(centres[i] - origin) == WindingProbe::Side::Inside ? 1 : 0;
+  return inside;
+}
 
 // Lattice coordinates at stride s along an axis of n voxels: multiples of s, and n - 1.
 bool onLattice(int c, int s, int n) {
@@ -138,6 +159,13 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
     for (int y = 0; y < f.res.y; ++y)
       for (int x = 0; x < f.res.x; ++x) centres[f.index(x, y, z)] = f.voxelCenter(x, y, z);
   std::vector<ConeSums> sums(f.voxelCount());
+  const std::vector<uint8_t> provenInside =
+      req.cullInterior ? provenInsideVoxels(*req.object, centres) : std::vector<uint8_t>{};
+  for (size_t i = 0; i < provenInside.size(); ++i)
+    if (provenInside[i]) {
+      sums[i] = insideClosedGeometry();
+      ++result.provenInteriorVoxels;
+    }
 
   // One renderer per worker for the whole bake (its mesh levels are built once), released on
   // its own thread with its context current.
@@ -165,7 +193,10 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
 
   // Voxels go out in fixed chunks; a voxel's result depends only on its own centre, so the
   // output is the same whichever worker takes which chunk.
-  auto renderVoxels = [&](const std::vector<size_t>& ids) {
+  auto renderVoxels = [&](const std::vector<size_t>& all) {
+    std::vector<size_t> ids;
+    for (size_t id : all)
+      if (provenInside.empty() || !provenInside[id]) ids.push_back(id);
     constexpr size_t kChunk = 32;
     std::atomic<size_t> next{0};
     pool.run([&](gl::Context& ctx, int worker) {
@@ -225,7 +256,7 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
   for (size_t i = 0; i < f.voxelCount(); ++i) {
     const Cone c = toCone(sums[i]);
     f.voxels[i] = glm::vec4(c.axis, c.A);
-    interior[i] = isInterior(sums[i]) ? 1 : 0;
+    interior[i] = (!provenInside.empty() && provenInside[i]) || isInterior(sums[i]) ? 1 : 0;
     result.interiorVoxels += interior[i];
   }
   fixInteriorVoxels(f, interior);

@@ -32,6 +32,9 @@ struct FieldBakeRequest {
   bool cullCones = true;
   bool cullSampleless = true;
   bool cullEdges = true;
+  // Any method: voxels the winding number proves inside the object's closed geometry
+  // (winding.h) are not rendered but read as insideClosedGeometry() (cone.h), interior.
+  bool cullInterior = true;
   // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
   // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and
   // weighted direction, over 2 pi) all lie within this of each other is interpolated from
@@ -42,8 +45,9 @@ struct FieldBakeRequest {
 struct FieldBakeResult {
   FieldVolume field;
   size_t interiorVoxels = 0;
-  size_t renderedVoxels = 0;  // the rest were interpolated (refineTolerance)
-  RasterStats raster;         // the raster method's triangle counts
+  size_t provenInteriorVoxels = 0;  // of those, proven inside and not rendered (cullInterior)
+  size_t renderedVoxels = 0;        // the rest were interpolated (refineTolerance) or proven inside
+  RasterStats raster;               // the raster method's triangle counts
   double seconds = 0.0;
 };
 

@@ -191,7 +191,7 @@ TEST(RefineBake, InterpolatesWhereNeighboursAgreeAndStaysClose) {
   GlWorkerPool pool(gl::Backend::Egl, 1);
   const FieldBakeResult full = bakeField(pool, sphereRequest(sphere, 0.0));
   const FieldBakeResult refined = bakeField(pool, sphereRequest(sphere, 0.02));
-  EXPECT_EQ(full.renderedVoxels, full.field.voxelCount());
+  EXPECT_EQ(full.renderedVoxels + full.provenInteriorVoxels, full.field.voxelCount());
   EXPECT_LT(refined.renderedVoxels, full.field.voxelCount() * 3 / 4);
   double worst = 0.0;
   for (size_t i = 0; i < full.field.voxelCount(); ++i)

@@ -14,6 +14,8 @@
 
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
+#include "bake_gl/morton.h"
+#include "bake_gl/winding.h"
 #include "base/error.h"
 #include "gl/objects.h"
 #include "gl/program.h"
@@ -28,6 +30,36 @@ struct AtlasVertex {
   glm::vec4 clip;  // in its face's camera, before the tile's placement in the atlas
   int32_t code;    // slot * 6 + face
 };
+
+// A cube face's right, up and forward as signed coordinate axes, as cubeFaces() has them
+// (checked where the renderer is built): each of the face camera's dot products is then one
+// signed component, exactly as glm::dot with the axis vector rounds it.
+struct FaceAxes {
+  int right, up, forward;
+  float rightSign, upSign, forwardSign;
+};
+constexpr std::array<FaceAxes, 6> kFaceAxes{{{2, 1, 0, 1.0f, 1.0f, 1.0f},
+                                             {2, 1, 0, -1.0f, 1.0f, -1.0f},
+                                             {0, 2, 1, -1.0f, -1.0f, 1.0f},
+                                             {0, 2, 1, -1.0f, 1.0f, -1.0f},
+                                             {0, 1, 2, -1.0f, 1.0f, 1.0f},
+                                             {0, 1, 2, 1.0f, 1.0f, -1.0f}}};
+
+bool matchesCubeFaces(const std::array<FaceAxes, 6>& axes) {
+  auto vectorOf = [](int axis, float sign) {
+    glm::dvec3 v(0.0);
+    v[axis] = sign;
+    return v;
+  };
+  for (int f = 0; f < 6; ++f) {
+    const CubeFace& face = cubeFaces()[f];
+    const FaceAxes& a = axes[f];
+    if (vectorOf(a.right, a.rightSign) != face.right || vectorOf(a.up, a.upSign) != face.up ||
+        vectorOf(a.forward, a.forwardSign) != face.forward)
+      return false;
+  }
+  return true;
+}
 
 struct Cluster {
   uint32_t firstIndex, indexCount;
@@ -59,17 +91,19 @@ constexpr int kGrid = 4;  // cells per axis for the choice of level
 constexpr int kCells = kGrid * kGrid * kGrid;
 static_assert(kGrid <= 4, "a span packs two cells' coordinates in 2 bits each");
 
-uint16_t packSpan(const glm::ivec3& lo, const glm::ivec3& hi) {
-  return static_cast<uint16_t>(lo.x | lo.y << 2 | lo.z << 4 | hi.x << 6 | hi.y << 8 | hi.z << 10);
+// floor and ceil of a float well inside int's range: truncation, corrected by one where it
+// went the wrong way.
+int floorInRange(float x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i) ? 1 : 0);
+}
+int ceilInRange(float x) {
+  const int i = static_cast<int>(x);
+  return i + (x > static_cast<float>(i) ? 1 : 0);
 }
 
-uint32_t spreadBits(uint32_t v) {  // 10 bits -> every third bit
-  v &= 1023u;
-  v = (v | (v << 16)) & 0x030000FFu;
-  v = (v | (v << 8)) & 0x0300F00Fu;
-  v = (v | (v << 4)) & 0x030C30C3u;
-  v = (v | (v << 2)) & 0x09249249u;
-  return v;
+uint16_t packSpan(const glm::ivec3& lo, const glm::ivec3& hi) {
+  return static_cast<uint16_t>(lo.x | lo.y << 2 | lo.z << 4 | hi.x << 6 | hi.y << 8 | hi.z << 10);
 }
 
 // Triangles sorted along a Morton curve and cut into runs of 64: compact clusters whose
@@ -91,10 +125,7 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   for (size_t t = 0; t < indices.size() / 3; ++t) {
     Box tb;
     for (int k = 0; k < 3; ++k) tb.extend(glm::dvec3(positions[indices[3 * t + k]]));
-    const glm::dvec3 u = glm::clamp((tb.center() - b.min) / extent, 0.0, 1.0) * 1023.0;
-    const uint64_t morton = spreadBits(static_cast<uint32_t>(u.x)) |
-                            (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
-                            (spreadBits(static_cast<uint32_t>(u.z)) << 2);
+    const uint64_t morton = mortonCode((tb.center() - b.min) / extent);
     const glm::ivec3 lo = cellOf(tb.min), hi = cellOf(tb.max);
     spanOf[t] = packSpan(lo, hi);
     for (int z = lo.z; z <= hi.z; ++z)
@@ -146,161 +177,6 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
   return level;
 }
 
-uint64_t edgeKey(uint32_t from, uint32_t to) {
-  return static_cast<uint64_t>(from) << 32 | to;
-}
-
-// Per triangle: 1 where it belongs to a closed, consistently wound, outward-facing component
-// (edge-connected; every directed edge met once, and its reverse once; positive volume).  A
-// ray from a point outside every such component enters each component before it can leave
-// it, so none of their back faces is ever the nearest surface there.  Degenerate triangles
-// (a repeated index) cover nothing and are left out of the analysis.
-std::vector<uint8_t> closedComponentTriangles(const std::vector<glm::vec3>& p,
-                                              const std::vector<uint32_t>& indices) {
-  const size_t triangles = indices.size() / 3;
-  auto degenerate = [&](size_t t) {
-    const uint32_t a = indices[3 * t], b = indices[3 * t + 1], c = indices[3 * t + 2];
-    return a == b || b == c || c == a;
-  };
-  std::vector<std::pair<uint64_t, uint32_t>> edges;  // directed edge -> triangle
-  for (size_t t = 0; t < triangles; ++t) {
-    if (degenerate(t)) continue;
-    for (int k = 0; k < 3; ++k)
-      edges.push_back(
-          {edgeKey(indices[3 * t + k], indices[3 * t + (k + 1) % 3]), static_cast<uint32_t>(t)});
-  }
-  std::sort(edges.begin(), edges.end());
-  std::vector<uint32_t> parent(triangles);
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto root = [&](uint32_t t) {
-    while (parent[t] != t) t = parent[t] = parent[parent[t]];
-    return t;
-  };
-  std::vector<uint8_t> open(triangles, 0);
-  auto count = [&](uint64_t key) {
-    const auto range =
-        std::equal_range(edges.begin(), edges.end(), std::pair{key, 0u},
-                         [](const auto& x, const auto& y) { return x.first < y.first; });
-    return std::pair{static_cast<size_t>(range.second - range.first), range.first};
-  };
-  for (const auto& [key, t] : edges) {
-    const auto [same, sameAt] = count(key);
-    const auto [reverse, reverseAt] = count(key << 32 | key >> 32);
-    if (same != 1 || reverse != 1) {
-      open[t] = 1;
-      continue;
-    }
-    const uint32_t a = root(t), b = root(reverseAt->second);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<double> volume(triangles, 0.0);
-  std::vector<uint8_t> componentOpen(triangles, 0);
-  for (size_t t = 0; t < triangles; ++t) {
-    if (degenerate(t)) continue;
-    const uint32_t r = root(static_cast<uint32_t>(t));
-    componentOpen[r] |= open[t];
-    const glm::dvec3 a(p[indices[3 * t]]), b(p[indices[3 * t + 1]]), c(p[indices[3 * t + 2]]);
-    volume[r] += glm::dot(a, glm::cross(b, c));
-  }
-  std::vector<uint8_t> closed(triangles, 0);
-  for (size_t t = 0; t < triangles; ++t) {
-    if (degenerate(t)) continue;
-    const uint32_t r = root(static_cast<uint32_t>(t));
-    closed[t] = !componentOpen[r] && volume[r] > 0.0 ? 1 : 0;
-  }
-  return closed;
-}
-
-// The closed components' triangles (each once) in chunks with bounding spheres, for the
-// winding number at a voxel: counted along a ray, exits minus entries.
-class WindingProbe {
- public:
-  WindingProbe(const std::vector<glm::vec3>& p, const std::vector<uint32_t>& indices,
-               const std::vector<uint8_t>& closed, const Box& b) {
-    // Morton order (as the clusters) keeps the chunks compact.
-    const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
-    std::vector<std::pair<uint32_t, uint32_t>> keyed;
-    for (size_t t = 0; t < closed.size(); ++t) {
-      if (!closed[t]) continue;
-      const glm::dvec3 centre = (glm::dvec3(p[indices[3 * t]]) + glm::dvec3(p[indices[3 * t + 1]]) +
-                                 glm::dvec3(p[indices[3 * t + 2]])) /
-                                3.0;
-      const glm::dvec3 u = glm::clamp((centre - b.min) / extent, 0.0, 1.0) * 1023.0;
-      keyed.push_back({spreadBits(static_cast<uint32_t>(u.x)) |
-                           (spreadBits(static_cast<uint32_t>(u.y)) << 1) |
-                           (spreadBits(static_cast<uint32_t>(u.z)) << 2),
-                       static_cast<uint32_t>(t)});
-    }
-    std::stable_sort(keyed.begin(), keyed.end());
-    for (const auto& [key, t] : keyed)
-      for (int k = 0; k < 3; ++k) corners_.push_back(glm::dvec3(p[indices[3 * t + k]]));
-    for (size_t first = 0; first < keyed.size(); first += kClusterTriangles) {
-      const size_t end = std::min(keyed.size(), first + kClusterTriangles);
-      Box cb;
-      for (size_t k = 3 * first; k < 3 * end; ++k) cb.extend(corners_[k]);
-      Chunk c{static_cast<uint32_t>(3 * first), static_cast<uint32_t>(3 * end), cb.center(), 0.0};
-      for (size_t k = 3 * first; k < 3 * end; ++k)
-        c.radius = std::max(c.radius, glm::length(corners_[k] - c.centre));
-      chunks_.push_back(c);
-    }
-    scale_ = glm::length(b.size());
-  }
-
-  bool empty() const { return chunks_.empty(); }
-
-  // True when `eye` is certainly outside every closed component (winding number 0 along a
-  // ray that passes no edge, vertex or surface within a tolerance); false when inside one, or
-  // when three rays could not tell.
-  bool outside(const glm::dvec3& eye) const {
-    static constexpr std::array<glm::dvec3, 3> kDirections{
-        glm::dvec3(0.5257311121, 0.6881909602, 0.5), glm::dvec3(-0.3090169944, 0.5, -0.8090169944),
-        glm::dvec3(0.8506508084, -0.4253254042, 0.3090169944)};
-    for (const glm::dvec3& d0 : kDirections) {
-      const glm::dvec3 d = glm::normalize(d0);
-      int winding = 0;
-      if (cross(eye, d, winding)) return winding == 0;
-    }
-    return false;
-  }
-
- private:
-  struct Chunk {
-    uint32_t first, end;
-    glm::dvec3 centre;
-    double radius;
-  };
-
-  // Adds exits minus entries along the ray to `winding`; false when some crossing lies too
-  // close to an edge or to the ray's origin to be counted for sure.
-  bool cross(const glm::dvec3& eye, const glm::dvec3& d, int& winding) const {
-    constexpr double kEdge = 1e-7;
-    const double nearT = 1e-9 * scale_;
-    for (const Chunk& c : chunks_) {
-      const glm::dvec3 m = c.centre - eye;
-      const double along = glm::dot(m, d);
-      if (along < -c.radius || glm::dot(m, m) - along * along > c.radius * c.radius) continue;
-      for (uint32_t k = c.first; k < c.end; k += 3) {
-        const glm::dvec3 &a = corners_[k], e1 = corners_[k + 1] - a, e2 = corners_[k + 2] - a;
-        const glm::dvec3 q = glm::cross(d, e2);
-        const double det = glm::dot(e1, q);
-        if (det == 0.0) continue;  // parallel: the neighbours' edges decide
-        const glm::dvec3 s = eye - a;
-        const double u = glm::dot(s, q) / det;
-        const glm::dvec3 r = glm::cross(s, e1);
-        const double v = glm::dot(d, r) / det, t = glm::dot(e2, r) / det;
-        if (u < -kEdge || v < -kEdge || u + v > 1.0 + kEdge || t < -nearT) continue;
-        if (u < kEdge || v < kEdge || u + v > 1.0 - kEdge || t < nearT) return false;
-        winding += det < 0.0 ? 1 : -1;  // det < 0: the ray leaves through a back face
-      }
-    }
-    return true;
-  }
-
-  std::vector<glm::dvec3> corners_;
-  std::vector<Chunk> chunks_;
-  double scale_ = 0.0;
-};
-
 class RasterRenderer final : public ConeRenderer {
  public:
   RasterRenderer(gl::Context& ctx, const TriangleMesh& object, int cube, double lodErrorTexels,
@@ -313,29 +189,19 @@ class RasterRenderer final : public ConeRenderer {
         bounds_(object.bounds()) {
     origin_ = bounds_.center();
     localBounds_ = {bounds_.min - origin_, bounds_.max - origin_};
-    // Welded on position alone: glTF splits vertices at normal and UV seams, which the
-    // simplifier would otherwise treat as borders it may not move.
-    std::vector<glm::vec3> local(object.positions.size());
-    for (size_t i = 0; i < local.size(); ++i)
-      local[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
-    std::vector<uint32_t> remap(local.size());
-    const size_t unique = local.empty()
-                              ? 0
-                              : meshopt_generateVertexRemap(remap.data(), object.indices.data(),
-                                                            object.indices.size(), local.data(),
-                                                            local.size(), sizeof(glm::vec3));
-    positions_.resize(unique);
-    if (unique)
-      meshopt_remapVertexBuffer(positions_.data(), local.data(), local.size(), sizeof(glm::vec3),
-                                remap.data());
-    std::vector<uint32_t> welded(object.indices.size());
-    for (size_t k = 0; k < welded.size(); ++k) welded[k] = remap[object.indices[k]];
+    // Welded on position alone: the simplifier would otherwise treat glTF's normal and UV
+    // seams as borders it may not move.
+    WeldedMesh welded = weldPositions(object, origin_);
+    positions_ = std::move(welded.positions);
     vertexCount_ = static_cast<uint32_t>(positions_.size());
     lastGroup_.assign(vertexCount_, ~0u);
-    localIndex_.assign(vertexCount_, 0);
-    clip_.resize(vertexCount_);
-    tile_.resize(vertexCount_);
-    buildLevels(welded);
+    eyeRelative_.resize(vertexCount_);
+    outcode_.resize(vertexCount_);
+    localIndex_.resize(6 * size_t{vertexCount_});
+    tile_.resize(6 * size_t{vertexCount_});
+    halfTile_ = 0.5f * static_cast<float>(n_);
+    if (!matchesCubeFaces(kFaceAxes)) throw Error("raster bake: face axes differ from cubeFaces()");
+    buildLevels(welded.indices);
     outsideLevel_.assign(levels_.size(), int8_t{-1});
 
     program_ =
@@ -347,14 +213,18 @@ class RasterRenderer final : public ConeRenderer {
 
     vertexBuffer_ = gl::Buffer(gl_);
     CubemapTable table(n_);
-    std::vector<float> weights(static_cast<size_t>(n_) * n_);
-    for (int j = 0; j < n_; ++j)
-      for (int i = 0; i < n_; ++i)
-        weights[static_cast<size_t>(j) * n_ + i] = static_cast<float>(table.solidAngle(i, j));
+    std::vector<glm::vec4> weighted(static_cast<size_t>(6) * n_ * n_);
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < n_; ++j)
+        for (int i = 0; i < n_; ++i) {
+          const double w = table.solidAngle(i, j);
+          weighted[(static_cast<size_t>(f) * n_ + j) * n_ + i] =
+              glm::vec4(glm::vec3(w * table.direction(f, i, j)), static_cast<float>(w));
+        }
     weightBuffer_ = gl::Buffer(gl_);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, weightBuffer_.id());
-    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(weights.size() * 4),
-                   weights.data(), GL_STATIC_DRAW);
+    gl_.BufferData(GL_SHADER_STORAGE_BUFFER, static_cast<GLsizeiptr>(weighted.size() * 16),
+                   weighted.data(), GL_STATIC_DRAW);
     sumBuffer_ = gl::Buffer(gl_);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
     gl_.BufferData(GL_SHADER_STORAGE_BUFFER, kSlots * 2 * 16, nullptr, GL_DYNAMIC_READ);
@@ -371,7 +241,7 @@ class RasterRenderer final : public ConeRenderer {
     gl_.BindVertexArray(0);
     atlas_ = gl::Texture(gl_);
     gl_.BindTexture(GL_TEXTURE_2D, atlas_.id());
-    gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, atlasW_, atlasH_);
+    gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8, atlasW_, atlasH_);
     gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     gl_.TexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     depth_ = gl::Renderbuffer(gl_);
@@ -480,7 +350,8 @@ class RasterRenderer final : public ConeRenderer {
   bool outside(const Level& level, const glm::dvec3& eye) {
     const size_t l = static_cast<size_t>(&level - levels_.data());
     if (l == 0) return true;  // probed for the voxel
-    if (outsideLevel_[l] < 0) outsideLevel_[l] = probes_[l]->outside(eye) ? 1 : 0;
+    if (outsideLevel_[l] < 0)
+      outsideLevel_[l] = probes_[l]->side(eye) == WindingProbe::Side::Outside ? 1 : 0;
     return outsideLevel_[l] == 1;
   }
 
@@ -488,15 +359,16 @@ class RasterRenderer final : public ConeRenderer {
   // for GL's own rounding and sub-pixel snapping (a few 1/256 px), so that it never drops a
   // triangle GL would sample: false when their box holds no sample on one axis, or when it
   // holds a few and each lies clearly outside one of the triangle's edges.
-  bool holdsSamples(uint32_t a, uint32_t b, uint32_t c) const {
+  bool holdsSamples(const glm::vec2& pa, const glm::vec2& pb, const glm::vec2& pc) const {
     constexpr float kMargin = 1.0f / 64.0f;
-    const glm::vec2 pa = tile_[a], pb = tile_[b], pc = tile_[c];
     const glm::vec2 lo = glm::min(glm::min(pa, pb), pc) - (0.5f + kMargin);
     const glm::vec2 hi = glm::max(glm::max(pa, pb), pc) - (0.5f - kMargin);
     glm::ivec2 first, last;
     for (int axis = 0; axis < 2; ++axis) {
-      first[axis] = static_cast<int>(std::max(0.0f, std::ceil(lo[axis])));
-      last[axis] = static_cast<int>(std::min(static_cast<float>(n_ - 1), std::floor(hi[axis])));
+      // Clamped first, the same integers as max(0, ceil(lo)) and min(n - 1, floor(hi)), without
+      // the library calls ceilf and floorf are on baseline x86-64.
+      first[axis] = ceilInRange(std::clamp(lo[axis], 0.0f, static_cast<float>(n_)));
+      last[axis] = floorInRange(std::clamp(hi[axis], -1.0f, static_cast<float>(n_ - 1)));
       if (first[axis] > last[axis]) return false;
     }
     if (!culling_.edges) return true;
@@ -535,6 +407,34 @@ class RasterRenderer final : public ConeRenderer {
     return false;
   }
 
+  // A vertex seen from the current voxel: its position relative to the eye and, per face, the
+  // outcode of its clip position (kOutcodeBits bits: left, right, below, above, behind).
+  static constexpr int kOutcodeBits = 5;
+
+  // Also the vertex's position in the tile of each face it lies in front of, in pixels (the
+  // samples sit at i + 0.5).
+  void transformVertex(uint32_t v, const glm::vec3& eyeF, float depthA, float depthB) {
+    const glm::vec3 p = positions_[v] - eyeF;
+    eyeRelative_[v] = p;
+    uint32_t code = 0;
+    for (int f = 0; f < 6; ++f) {
+      const glm::vec4 q = clipPosition(f, p, depthA, depthB);
+      const uint32_t outside = (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) |
+                               (q.y < -q.w ? 4u : 0u) | (q.y > q.w ? 8u : 0u) |
+                               (q.w <= 0.0f ? 16u : 0u);
+      code |= outside << (kOutcodeBits * f);
+      if (q.w > 0.0f) tile_[6 * v + f] = (glm::vec2(q) / q.w + 1.0f) * halfTile_;
+      localIndex_[6 * v + f] = ~0u;
+    }
+    outcode_[v] = code;
+  }
+
+  static glm::vec4 clipPosition(int f, const glm::vec3& p, float depthA, float depthB) {
+    const FaceAxes& a = kFaceAxes[f];
+    const float depth = a.forwardSign * p[a.forward];
+    return {a.rightSign * p[a.right], a.upSign * p[a.up], -depthA * depth + depthB, depth};
+  }
+
   void renderBatch(std::span<const glm::dvec3> centres, std::span<ConeSums> out) {
     const double kSqrt2 = std::sqrt(2.0);
     indices_.clear();
@@ -546,7 +446,9 @@ class RasterRenderer final : public ConeRenderer {
       // all of them; inside one (where the interior test needs them) everything is drawn.  A
       // simplified level's back faces are culled where the voxel is outside the full mesh's
       // closed components and that level's.
-      const bool cullBack = probes_[0] && probes_[0]->outside(eye);
+      const WindingProbe::Side side =
+          probes_[0] ? probes_[0]->side(eye) : WindingProbe::Side::Unknown;
+      const bool cullBack = side == WindingProbe::Side::Outside;
       if (stats_ && cullBack) ++stats_->voxelsCullingBackFaces;
       std::fill(outsideLevel_.begin(), outsideLevel_.end(), int8_t{-1});
       // The perspective projection of a 90-degree face, near = 1e-5 far (depth_range.h).
@@ -555,77 +457,87 @@ class RasterRenderer final : public ConeRenderer {
       const float depthA = (farPlane + nearPlane) / (nearPlane - farPlane);
       const float depthB = 2.0f * farPlane * nearPlane / (nearPlane - farPlane);
       for (int cell = 0; cell < kCells; ++cell) chosen_[cell] = &levelFor(eye, cell);
+      // One pass over the clusters and triangles for all six faces; each face's triangles go
+      // to their own list, in the order of cells, clusters and triangles, with a compact copy
+      // of the vertices they use (llvmpipe shades index ranges, not just used indices), and
+      // the lists follow one another face by face.
       for (int f = 0; f < 6; ++f) {
-        const CubeFace& face = cubeFaces()[f];
-        const glm::vec3 F(face.forward), R(face.right), U(face.up);
-        const float halfTile = 0.5f * static_cast<float>(n_);
-        const int32_t code = static_cast<int32_t>(s) * 6 + f;
-        const uint32_t group = groupCounter_++;
-        for (int cell = 0; cell < kCells; ++cell) {
-          const Level& level = *chosen_[cell];
-          const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
-          for (uint32_t ci = level.cellFirstCluster[cell]; ci < level.cellFirstCluster[cell + 1];
-               ++ci) {
-            const Cluster& c = level.clusters[ci];
-            if (cullHere && culling_.cones &&
-                glm::dot(glm::normalize(c.coneApex - eyeF), c.coneAxis) >= c.coneCutoff) {
-              if (stats_) ++stats_->clustersBackFacing;
-              continue;
+        faceVertices_[f].clear();
+        faceIndices_[f].clear();
+      }
+      const uint32_t group = groupCounter_++;
+      for (int cell = 0; cell < kCells; ++cell) {
+        const Level& level = *chosen_[cell];
+        const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
+        for (uint32_t ci = level.cellFirstCluster[cell]; ci < level.cellFirstCluster[cell + 1];
+             ++ci) {
+          const Cluster& c = level.clusters[ci];
+          if (cullHere && culling_.cones &&
+              glm::dot(glm::normalize(c.coneApex - eyeF), c.coneAxis) >= c.coneCutoff) {
+            if (stats_) stats_->clustersBackFacing += 6;
+            continue;
+          }
+          // The faces whose frustum the cluster's sphere (widened by sqrt 2) may reach.
+          const glm::dvec3 d = c.centre - eye;
+          const double r = c.radius * kSqrt2;
+          const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
+          uint32_t faces = 0;
+          for (int f = 0; f < 6; ++f) {
+            const FaceAxes& a = kFaceAxes[f];
+            const double fw = a.forwardSign * d[a.forward], rw = a.rightSign * d[a.right],
+                         uw = a.upSign * d[a.up];
+            if (containsEye || !(fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r))
+              faces |= 1u << f;
+          }
+          if (!faces) continue;
+          for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
+            if (cullHere) {
+              const glm::vec4& plane = level.planes[k / 3];
+              if (glm::dot(glm::vec3(plane), eyeF) < plane.w) continue;
             }
-            const glm::dvec3 d = c.centre - eye;
-            const double r = c.radius * kSqrt2;
-            const double fw = glm::dot(face.forward, d), rw = glm::dot(face.right, d),
-                         uw = glm::dot(face.up, d);
-            const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
-            if (!containsEye && (fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r))
-              continue;
-            // Each (voxel, face) gets its own compact copy of the vertices its surviving
-            // triangles use, so the draw's index range stays small (llvmpipe shades index
-            // ranges, not just used indices).  A triangle wholly outside one side of the face's
-            // frustum, or behind the eye, is dropped here: cheaper than in GL's front end.
-            for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
-              if (cullHere) {
-                const glm::vec4& plane = level.planes[k / 3];
-                if (glm::dot(glm::vec3(plane), eyeF) < plane.w) continue;
+            const uint32_t a = level.indices[k], b = level.indices[k + 1],
+                           cc = level.indices[k + 2];
+            for (uint32_t v : {a, b, cc})
+              if (lastGroup_[v] != group) {
+                lastGroup_[v] = group;
+                transformVertex(v, eyeF, depthA, depthB);
               }
-              uint32_t outside = ~0u;
-              bool inFront = true;
-              for (int corner = 0; corner < 3; ++corner) {
-                const uint32_t v = level.indices[k + corner];
-                if (lastGroup_[v] != group) {
-                  lastGroup_[v] = group;
-                  localIndex_[v] = ~0u;
-                  const glm::vec3 p = positions_[v] - eyeF;
-                  const float depth = glm::dot(F, p);
-                  clip_[v] =
-                      glm::vec4(glm::dot(R, p), glm::dot(U, p), -depthA * depth + depthB, depth);
-                  // In the tile's pixels, where in front of the eye (the samples sit at i + 0.5).
-                  if (depth > 0.0f) tile_[v] = (glm::vec2(clip_[v]) / depth + 1.0f) * halfTile;
-                }
-                const glm::vec4& q = clip_[v];
-                outside &= (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) | (q.y < -q.w ? 4u : 0u) |
-                           (q.y > q.w ? 8u : 0u) | (q.w <= 0.0f ? 16u : 0u);
-                inFront = inFront && q.w > 0.0f;
-              }
-              if (outside || !drawnFrom(level, cell, k / 3)) continue;
+            // A triangle wholly outside one side of a face's frustum, or behind its eye, is
+            // dropped for that face here: cheaper than in GL's front end.
+            const uint32_t allOutside = outcode_[a] & outcode_[b] & outcode_[cc];
+            const uint32_t anyBehind = outcode_[a] | outcode_[b] | outcode_[cc];
+            uint32_t drawn = 0;
+            for (int f = 0; f < 6; ++f)
+              if ((faces >> f & 1u) && !(allOutside >> (kOutcodeBits * f) & 31u)) drawn |= 1u << f;
+            if (!drawn || !drawnFrom(level, cell, k / 3)) continue;
+            for (int f = 0; f < 6; ++f) {
+              if (!(drawn >> f & 1u)) continue;
               // A triangle in front of the eye lies within its corners' projection; when that
               // box holds no sample of the tile, the triangle covers none and changes nothing.
+              const bool inFront = !(anyBehind >> (kOutcodeBits * f) & 16u);
               if (culling_.sampleless && inFront &&
-                  !holdsSamples(level.indices[k], level.indices[k + 1], level.indices[k + 2])) {
+                  !holdsSamples(tile_[6 * a + f], tile_[6 * b + f], tile_[6 * cc + f])) {
                 if (stats_) ++stats_->trianglesWithoutSamples;
                 continue;
               }
-              for (int corner = 0; corner < 3; ++corner) {
-                const uint32_t v = level.indices[k + corner];
-                if (localIndex_[v] == ~0u) {
-                  localIndex_[v] = static_cast<uint32_t>(vertices_.size());
-                  vertices_.push_back({clip_[v], code});
+              const int32_t code = static_cast<int32_t>(s) * 6 + f;
+              for (uint32_t v : {a, b, cc}) {
+                uint32_t& local = localIndex_[6 * v + f];
+                if (local == ~0u) {
+                  local = static_cast<uint32_t>(faceVertices_[f].size());
+                  faceVertices_[f].push_back(
+                      {clipPosition(f, eyeRelative_[v], depthA, depthB), code});
                 }
-                indices_.push_back(localIndex_[v]);
+                faceIndices_[f].push_back(local);
               }
             }
           }
         }
+      }
+      for (int f = 0; f < 6; ++f) {
+        const uint32_t base = static_cast<uint32_t>(vertices_.size());
+        vertices_.insert(vertices_.end(), faceVertices_[f].begin(), faceVertices_[f].end());
+        for (uint32_t i : faceIndices_[f]) indices_.push_back(base + i);
       }
       if (stats_) stats_->trianglesNaive += 6 * levels_[0].indices.size() / 3;
     }
@@ -697,9 +609,15 @@ class RasterRenderer final : public ConeRenderer {
   std::array<const Level*, kCells> chosen_{};
   std::vector<uint32_t> indices_;
   std::vector<AtlasVertex> vertices_;
-  std::vector<uint32_t> lastGroup_, localIndex_;
-  std::vector<glm::vec4> clip_;  // per vertex, for the (voxel, face) group in lastGroup_
-  std::vector<glm::vec2> tile_;  // the same, projected into the tile's pixels where in front
+  // Per vertex, for the voxel numbered lastGroup_ (transformVertex); the last two per vertex
+  // and face, tile_ only where the vertex is in front of the face.
+  std::vector<uint32_t> lastGroup_, outcode_;
+  std::vector<glm::vec3> eyeRelative_;
+  std::vector<uint32_t> localIndex_;
+  std::vector<glm::vec2> tile_;
+  std::array<std::vector<AtlasVertex>, 6> faceVertices_;
+  std::array<std::vector<uint32_t>, 6> faceIndices_;
+  float halfTile_ = 0.0f;
   uint32_t groupCounter_ = 0;
   int atlasW_ = 0, atlasH_ = 0;
   gl::Program program_, reduce_;

@@ -8,8 +8,8 @@
 // Back faces: for a voxel outside every closed, outward-facing component of the mesh (its
 // winding number along a ray, counted only when no crossing is near an edge), the back faces
 // of those components are not drawn, since none of them can be the nearest surface there;
-// voxels inside one, or where the ray cannot tell, see everything, so the interior test
-// (which counts back faces) is unchanged.
+// voxels inside one (bakeField does not send those), or where the ray cannot tell, see
+// everything.
 // Samples: a triangle whose projection cannot cover a texel centre of its tile (its box holds
 // none, or holds a few that each lie outside one of its edges, with a margin for GL's
 // rounding) is not drawn either.  Both leave every texel, so every sum, as the full draw has

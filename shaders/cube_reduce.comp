@@ -1,42 +1,31 @@
 // Reduces each voxel's six atlas tiles to its cone sums: solid-angle-weighted direction and
-// covered solid angle, and the back-facing part.  One work group per voxel; every invocation
-// sums a fixed set of texels, then a fixed reduction tree: deterministic.
-layout(local_size_x = 64) in;
+// covered solid angle, and the back-facing part.  One work group per voxel, an 8 x 8 block of
+// invocations that steps over the tiles' texels in 8 x 8 strides; each texel's weighted
+// direction comes from a table (CubemapTable, the same numbers the other methods sum).  Every
+// invocation sums a fixed set of texels, then a fixed reduction tree: deterministic.
+layout(local_size_x = 8, local_size_y = 8) in;
 uniform highp sampler2D atlas;
 uniform int tileSize;
-layout(std430, binding = 1) readonly buffer SolidAngles { float solidAngle[]; };  // per texel of a face
-layout(std430, binding = 2) writeonly buffer Sums { vec4 sums[]; };               // 2 per voxel
+// Per texel of the six faces, face-major then row-major: (solid angle * direction, solid angle).
+layout(std430, binding = 1) readonly buffer Weighted { vec4 weighted[]; };
+layout(std430, binding = 2) writeonly buffer Sums { vec4 sums[]; };  // 2 per voxel
 shared vec4 partialDir[64];
 shared float partialBack[64];
 
-const vec3 kForward[6] = vec3[6](vec3(1.0, 0.0, 0.0), vec3(-1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0),
-                                 vec3(0.0, -1.0, 0.0), vec3(0.0, 0.0, 1.0), vec3(0.0, 0.0, -1.0));
-const vec3 kUp[6] = vec3[6](vec3(0.0, 1.0, 0.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 0.0, -1.0),
-                            vec3(0.0, 0.0, 1.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 1.0, 0.0));
-
 void main() {
   int slot = int(gl_WorkGroupID.x);
-  int lane = int(gl_LocalInvocationID.x);
+  int lane = int(gl_LocalInvocationIndex);
   int n = tileSize;
-  int texels = 6 * n * n;
   vec4 dir = vec4(0.0);
   float back = 0.0;
-  for (int t = lane; t < texels; t += 64) {
-    int face = t / (n * n);
-    int k = t - face * n * n;
-    int j = k / n;
-    int i = k - j * n;
-    float code = texelFetch(atlas, ivec2(face * n + i, slot * n + j), 0).r;
-    if (code == 0.0) continue;
-    float w = solidAngle[k];
-    vec3 F = kForward[face];
-    vec3 U = kUp[face];
-    vec3 R = cross(F, U);
-    float u = -1.0 + (float(i) + 0.5) * 2.0 / float(n);
-    float v = -1.0 + (float(j) + 0.5) * 2.0 / float(n);
-    dir += vec4(w * normalize(F + u * R + v * U), w);
-    if (code < 0.75) back += w;
-  }
+  for (int face = 0; face < 6; ++face)
+    for (int j = int(gl_LocalInvocationID.y); j < n; j += 8)
+      for (int i = int(gl_LocalInvocationID.x); i < n; i += 8) {
+        float code = texelFetch(atlas, ivec2(face * n + i, slot * n + j), 0).r;
+        vec4 w = weighted[(face * n + j) * n + i];
+        dir += code > 0.0 ? w : vec4(0.0);
+        back += code > 0.0 && code < 0.75 ? w.w : 0.0;
+      }
   partialDir[lane] = dir;
   partialBack[lane] = back;
   barrier();
