@@ -1,11 +1,14 @@
 #include "bake_gl/field_baker.h"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <mutex>
 #include <numbers>
 #include <numeric>
 
 #include "bake_gl/field_fixup.h"
+#include "bake_gl/morton.h"
 #include "bake_gl/naive_renderer.h"
 #include "bake_gl/raster_renderer.h"
 #include "bake_gl/raycast_renderer.h"
@@ -63,9 +66,44 @@ bool onLattice(int c, int s, int n) {
   return c % s == 0 || c == n - 1;
 }
 
+// Per point, a lower bound on its distance to the object's surface: the distance to the
+// nearest of the bounding spheres of the triangles' Morton-ordered runs of 64 (0 inside one).
+std::vector<double> surfaceDistanceLowerBounds(const TriangleMesh& object,
+                                               const std::vector<glm::dvec3>& points) {
+  const Box b = object.bounds();
+  const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
+  const size_t triangles = object.triangleCount();
+  auto corner = [&](size_t t, int k) {
+    return glm::dvec3(object.positions[object.indices[3 * t + k]]);
+  };
+  std::vector<std::pair<uint32_t, uint32_t>> keyed(triangles);
+  for (size_t t = 0; t < triangles; ++t)
+    keyed[t] = {mortonCode(((corner(t, 0) + corner(t, 1) + corner(t, 2)) / 3.0 - b.min) / extent),
+                static_cast<uint32_t>(t)};
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::pair<glm::dvec3, double>> spheres;
+  for (size_t first = 0; first < triangles; first += 64) {
+    const size_t end = std::min(triangles, first + 64);
+    Box cb;
+    for (size_t k = first; k < end; ++k)
+      for (int c = 0; c < 3; ++c) cb.extend(corner(keyed[k].second, c));
+    double radius = 0.0;
+    for (size_t k = first; k < end; ++k)
+      for (int c = 0; c < 3; ++c)
+        radius = std::max(radius, glm::length(corner(keyed[k].second, c) - cb.center()));
+    spheres.push_back({cb.center(), radius});
+  }
+  std::vector<double> bound(points.size(), std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < points.size(); ++i)
+    for (const auto& [centre, radius] : spheres)
+      bound[i] = std::min(bound[i], std::max(0.0, glm::length(points[i] - centre) - radius));
+  return bound;
+}
+
 // The coarse-to-fine schedule behind FieldBakeRequest::refineTolerance.  Every decision reads
 // only values fixed at a coarser stride, so the result is the same at any thread count.
 void refine(const glm::ivec3& res, double tolerance, std::vector<ConeSums>& sums,
+            const std::vector<double>& surfaceDistance, double voxelEdge,
             const std::function<void(const std::vector<size_t>&)>& renderVoxels,
             const std::function<void(size_t)>& reportProgress) {
   auto index = [&](int x, int y, int z) {
@@ -124,9 +162,12 @@ void refine(const glm::ivec3& res, double tolerance, std::vector<ConeSums>& sums
             }
             first = false;
           }
-          bool agree = true;
-          for (int i = 0; i < 5; ++i) agree = agree && (highV[i] - lowV[i]) * scale <= tolerance;
           const size_t id = index(x, y, z);
+          // Within a stride of the surface the sums can change between the corners however well
+          // the corners agree (a feature smaller than the lattice, seen from far by every
+          // corner and from near by the voxel): rendered there.
+          bool agree = surfaceDistance[id] >= s * voxelEdge;
+          for (int i = 0; i < 5; ++i) agree = agree && (highV[i] - lowV[i]) * scale <= tolerance;
           if (agree) {
             sums[id] = mixed;
             ++interpolated;
@@ -241,7 +282,9 @@ FieldBakeResult bakeField(GlWorkerPool& pool, const FieldBakeRequest& req,
     std::iota(all.begin(), all.end(), size_t{0});
     renderVoxels(all);
   } else {
-    refine(f.res, req.refineTolerance, sums, renderVoxels, reportProgress);
+    const glm::dvec3 size = f.voxelSize();
+    refine(f.res, req.refineTolerance, sums, surfaceDistanceLowerBounds(*req.object, centres),
+           std::max({size.x, size.y, size.z}), renderVoxels, reportProgress);
   }
 
   for (const RasterStats& s : stats) {

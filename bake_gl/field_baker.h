@@ -37,8 +37,9 @@ struct FieldBakeRequest {
   bool cullInterior = true;
   // Adaptive refinement, any method: voxels are rendered on a lattice of stride 4, then 2,
   // then 1; a voxel between lattice points whose corners' sums (covered, back-facing and
-  // weighted direction, over 2 pi) all lie within this of each other is interpolated from
-  // them instead of rendered.  0 renders every voxel.
+  // weighted direction, over 2 pi) all lie within this of each other, and whose distance to
+  // the surface is at least the stride (a lower bound from bounding spheres), is interpolated
+  // from them instead of rendered.  0 renders every voxel.
   double refineTolerance = 0.0;
 };
 

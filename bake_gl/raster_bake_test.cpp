@@ -200,6 +200,28 @@ TEST(RefineBake, InterpolatesWhereNeighboursAgreeAndStaysClose) {
   EXPECT_LT(worst, 0.03);
 }
 
+// A sheet smaller than the lattice, just under a voxel between lattice points: its corners
+// see it from a voxel away, small and alike, and agree; the voxel itself sees it cover most
+// of its lower hemisphere.  Within a stride of the surface the voxel is rendered, not
+// interpolated (A about 0.01 from the corners, against about 0.7).
+TEST(RefineBake, RendersVoxelsNearTheSurfaceHoweverTheCornersAgree) {
+  const TriangleMesh sheet = shapes::quadY(-0.05, 0.15);
+  FieldBakeRequest r;
+  r.object = &sheet;
+  r.res = glm::ivec3(11);
+  r.box = Box{glm::dvec3(-5.5), glm::dvec3(5.5)};  // voxel (5, 5, 5) centred on the origin
+  r.cube = 32;
+  r.boundary = Boundary::None;
+  GlWorkerPool pool(gl::Backend::Egl, 1);
+  const FieldBakeResult full = bakeField(pool, r);
+  r.refineTolerance = 0.05;
+  const FieldBakeResult refined = bakeField(pool, r);
+  const size_t centre = full.field.index(5, 5, 5);
+  EXPECT_GT(full.field.voxels[centre].w, 0.5f);
+  EXPECT_NEAR(refined.field.voxels[centre].w, full.field.voxels[centre].w, 1e-6);
+  EXPECT_LT(refined.renderedVoxels, full.renderedVoxels / 2);  // far from the sheet it does refine
+}
+
 TEST(RefineBake, SameFieldAtAnyThreadCount) {
   const TriangleMesh sphere = shapes::uvSphere({0, 0, 0}, 1.0, 48, 24);
   GlWorkerPool one(gl::Backend::Egl, 1), two(gl::Backend::Egl, 2);
