@@ -13,7 +13,9 @@ namespace {
 
 std::string fileStem(const std::string& name) {
   std::string s;
-  for (char c : name) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
+  for (char c : name)
+    s +=
+        (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.') ? c : '_';
   if (s.empty() || s[0] == '.') s = "_" + s;
   return s;
 }
@@ -22,7 +24,8 @@ glm::ivec3 defaultRes(const glm::dvec3& size) {
   const double longest = std::max({size.x, size.y, size.z});
   glm::ivec3 r;
   for (int c = 0; c < 3; ++c)
-    r[c] = std::clamp(static_cast<int>(std::lround(kDefaultLongestRes * size[c] / longest)), 4, kDefaultLongestRes);
+    r[c] = std::clamp(static_cast<int>(std::lround(kDefaultLongestRes * size[c] / longest)), 4,
+                      kDefaultLongestRes);
   return r;
 }
 
@@ -30,8 +33,8 @@ void checkRes(const glm::ivec3& res, const std::string& where) {
   static const char* axes = "xyz";
   for (int c = 0; c < 3; ++c)
     if (res[c] < 1 || res[c] > kMaxFieldRes)
-      throw Error(where + ": res " + std::to_string(res[c]) + " on the " + axes[c] + " axis is out of range 1.." +
-                  std::to_string(kMaxFieldRes));
+      throw Error(where + ": res " + std::to_string(res[c]) + " on the " + axes[c] +
+                  " axis is out of range 1.." + std::to_string(kMaxFieldRes));
 }
 
 }  // namespace
@@ -68,9 +71,10 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     if (!scene.nodes()[n].decal || options.decalsAsFields) selected.push_back(n);
   if (options.res) checkRes(*options.res, "--res");
   if (options.cube && (*options.cube < kMinCube || *options.cube > kMaxCube))
-    throw Error("--cube " + std::to_string(*options.cube) + " is out of range " + std::to_string(kMinCube) + ".." +
-                std::to_string(kMaxCube));
-  if (options.padding && !(*options.padding >= 0.0)) throw Error("--padding must be a non-negative number");
+    throw Error("--cube " + std::to_string(*options.cube) + " is out of range " +
+                std::to_string(kMinCube) + ".." + std::to_string(kMaxCube));
+  if (options.padding && !(*options.padding >= 0.0))
+    throw Error("--padding must be a non-negative number");
 
   std::vector<ObjectPlan> plans;
   std::set<std::string> stems;
@@ -84,16 +88,19 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     if (p.geometry.empty()) throw Error(where + " has no triangle geometry to bake");
     const Box bounds = p.geometry.bounds();
     const double extent = std::max({bounds.size().x, bounds.size().y, bounds.size().z});
-    if (!(extent > 0.0) || !std::isfinite(extent)) throw Error(where + ": its geometry has no extent");
+    if (!(extent > 0.0) || !std::isfinite(extent))
+      throw Error(where + ": its geometry has no extent");
     const FieldSpec spec = node.field.value_or(FieldSpec{});
     p.padding = options.padding ? *options.padding : spec.padding.value_or(0.25 * extent);
-    if (!(p.padding >= 0.0) || !std::isfinite(p.padding)) throw Error(where + ": padding must be a non-negative number");
+    if (!(p.padding >= 0.0) || !std::isfinite(p.padding))
+      throw Error(where + ": padding must be a non-negative number");
     p.box = bounds.expanded(p.padding);
     p.res = options.res ? *options.res : spec.res.value_or(defaultRes(p.box.size()));
     checkRes(p.res, where);
     if (options.resScale != 1.0)
       for (int c = 0; c < 3; ++c)
-        p.res[c] = std::clamp(static_cast<int>(std::lround(p.res[c] * options.resScale)), 1, kMaxFieldRes);
+        p.res[c] =
+            std::clamp(static_cast<int>(std::lround(p.res[c] * options.resScale)), 1, kMaxFieldRes);
     p.cube = options.cube.value_or(kDefaultCube);
     p.stem = fileStem(node.name);
     if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
@@ -139,7 +146,9 @@ DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& o) {
 
 namespace {
 
-nlohmann::json vec3Json(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+nlohmann::json vec3Json(const glm::dvec3& v) {
+  return {v.x, v.y, v.z};
+}
 
 nlohmann::json decalSettingsJson(const DecalPlan& p, const DecalBakeRequest& r) {
   return {{"res", {p.res.x, p.res.y}},
@@ -169,8 +178,8 @@ std::string decalBakeKey(const DecalPlan& p, const BakeOptions& o) {
   return h.hex();
 }
 
-ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& p, const DecalBakeResult& b, const BakeOptions& o,
-                              const std::filesystem::path& dir) {
+ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& p, const DecalBakeResult& b,
+                              const BakeOptions& o, const std::filesystem::path& dir) {
   ManifestEntry e;
   e.kind = "decal";
   e.node = p.name;
@@ -206,7 +215,9 @@ std::vector<DecalBakeResult> bakeDecals(GlWorkerPool& pool, const std::vector<De
 }
 
 nlohmann::json bakeSettingsJson(const BakeOptions& o) {
-  nlohmann::json j = {{"method", toString(o.method)}, {"boundary", toString(o.boundary)}, {"gl", gl::toString(o.backend)},
+  nlohmann::json j = {{"method", toString(o.method)},
+                      {"boundary", toString(o.boundary)},
+                      {"gl", gl::toString(o.backend)},
                       {"lod_error_texels", o.lodErrorTexels}};
   if (o.refineTolerance > 0.0) j["refine_tolerance"] = o.refineTolerance;  // absent when off
   return j;
@@ -214,18 +225,21 @@ nlohmann::json bakeSettingsJson(const BakeOptions& o) {
 
 std::string bakeKey(const ObjectPlan& p, const BakeOptions& o) {
   Sha256 h;
-  h.update("aofield-bake-key v" + std::to_string(kFieldFormatVersion) + "\n");
+  h.update("aofield-bake-key v" + std::to_string(kFieldFormatVersion) +
+           (kFieldBakeRevision > 1 ? " r" + std::to_string(kFieldBakeRevision) : "") + "\n");
   h.update(p.geometryHash);
-  const nlohmann::json settings = {{"res", {p.res.x, p.res.y, p.res.z}},
-                                   {"box_min", {p.box.min.x, p.box.min.y, p.box.min.z}},
-                                   {"box_max", {p.box.max.x, p.box.max.y, p.box.max.z}},
-                                   {"cube", p.cube},
-                                   {"method", toString(o.method)},
-                                   {"lod_error_texels", o.method == Method::Raster ? o.lodErrorTexels : 0.0},
-                                   {"boundary", toString(o.boundary)}};
+  const nlohmann::json settings = {
+      {"res", {p.res.x, p.res.y, p.res.z}},
+      {"box_min", {p.box.min.x, p.box.min.y, p.box.min.z}},
+      {"box_max", {p.box.max.x, p.box.max.y, p.box.max.z}},
+      {"cube", p.cube},
+      {"method", toString(o.method)},
+      {"lod_error_texels", o.method == Method::Raster ? o.lodErrorTexels : 0.0},
+      {"boundary", toString(o.boundary)}};
   h.update(settings.dump());
   // Only when on, so that the keys of bakes without refinement stay what they were.
-  if (o.refineTolerance > 0.0) h.update(nlohmann::json{{"refine_tolerance", o.refineTolerance}}.dump());
+  if (o.refineTolerance > 0.0)
+    h.update(nlohmann::json{{"refine_tolerance", o.refineTolerance}}.dump());
   return h.hex();
 }
 
@@ -261,7 +275,10 @@ ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& b, const B
 nlohmann::json BakeSummary::toJson() const {
   nlohmann::json objects = nlohmann::json::array();
   for (const ManifestEntry& e : entries)
-    objects.push_back({{"node", e.node}, {"files", e.files}, {"triangles", e.triangles}, {"bake_seconds", e.bakeSeconds}});
+    objects.push_back({{"node", e.node},
+                       {"files", e.files},
+                       {"triangles", e.triangles},
+                       {"bake_seconds", e.bakeSeconds}});
   return {{"objects", objects},
           {"voxels", voxels},
           {"decal_texels", decalTexels},
@@ -302,7 +319,9 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
 
   std::error_code ec;
   std::filesystem::create_directories(options.outDir, ec);
-  if (ec) throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() + ")");
+  if (ec)
+    throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() +
+                ")");
   Manifest manifest;
   manifest.toolVersion = toolVersion();
   manifest.inputFile = scene.displayName();
@@ -314,7 +333,8 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
     summary.voxels += b.result.field.voxelCount();
   }
   for (size_t i = 0; i < decals.size(); ++i) {
-    manifest.entries.push_back(writeBakedDecal(scene, decals[i], bakedDecals[i], options, options.outDir));
+    manifest.entries.push_back(
+        writeBakedDecal(scene, decals[i], bakedDecals[i], options, options.outDir));
     summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
   }
   manifest.write(options.outDir / "manifest.json");

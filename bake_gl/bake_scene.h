@@ -9,12 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "base/field.h"
-#include "base/manifest.h"
-#include "base/scene.h"
 #include "bake_gl/decal_baker.h"
 #include "bake_gl/decal_plan.h"
 #include "bake_gl/field_baker.h"
+#include "base/field.h"
+#include "base/manifest.h"
+#include "base/scene.h"
 #include "gl/context.h"
 
 namespace aof::bake {
@@ -22,19 +22,25 @@ namespace aof::bake {
 inline constexpr int kMinCube = 4;
 inline constexpr int kMaxCube = 1024;
 inline constexpr int kDefaultCube = 32;
+// The revision of the field bake's algorithms, part of bakeKey: bumped by every change that
+// changes a field's bytes for the same geometry and settings, so that a cache keyed by
+// bakeKey never serves another revision's bytes.  2: voxels proven inside closed geometry are
+// not rendered (winding.h), --refine renders voxels near the surface.
+inline constexpr int kFieldBakeRevision = 2;
 inline constexpr int kDefaultLongestRes = 16;
 
 struct BakeOptions {
   std::filesystem::path outDir = "out";
-  std::vector<std::string> objects;  // --object; empty = the nodes with extras.aofield or extras.aodecal
-  std::optional<glm::ivec3> res;     // overrides extras
+  std::vector<std::string>
+      objects;  // --object; empty = the nodes with extras.aofield or extras.aodecal
+  std::optional<glm::ivec3> res;  // overrides extras
   std::optional<int> cube;
   std::optional<double> padding;
   double resScale = 1.0;  // multiplies every object's resolution (report sweeps)
   gl::Backend backend = gl::Backend::Auto;
   int threads = 1;
   Method method = Method::Raster;
-  double lodErrorTexels = 0.5;  // raster: simplified meshes where their error stays under this
+  double lodErrorTexels = 0.5;   // raster: simplified meshes where their error stays under this
   double refineTolerance = 0.0;  // --refine: FieldBakeRequest::refineTolerance (0 = off)
   Boundary boundary = Boundary::Fade;
   bool progressBar = false;
@@ -44,7 +50,8 @@ struct BakeOptions {
   bool decalFillInterior = true;
   int decalAzimuths = 64;
   int decalRays = 256;
-  bool decalsAsFields = false;  // bake the extras.aodecal nodes as fields (the report's same-memory comparison)
+  bool decalsAsFields =
+      false;  // bake the extras.aodecal nodes as fields (the report's same-memory comparison)
 };
 
 struct ObjectPlan {
@@ -74,13 +81,14 @@ struct BakedObject {
 };
 
 // Writes NAME.aofield.exr and NAME.aofield into `dir`; returns the manifest entry.
-ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& baked, const BakeOptions& options,
-                               const std::filesystem::path& dir);
+ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& baked,
+                               const BakeOptions& options, const std::filesystem::path& dir);
 
 std::string decalBakeKey(const DecalPlan& plan, const BakeOptions& options);
 // Writes NAME.aodecal.exr and NAME.aodecal into `dir`; returns the manifest entry.
-ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& plan, const DecalBakeResult& baked,
-                              const BakeOptions& options, const std::filesystem::path& dir);
+ManifestEntry writeBakedDecal(const Scene& scene, const DecalPlan& plan,
+                              const DecalBakeResult& baked, const BakeOptions& options,
+                              const std::filesystem::path& dir);
 DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& options);
 // Bakes every decal on the pool's first worker (nothing is written).
 std::vector<DecalBakeResult> bakeDecals(GlWorkerPool& pool, const std::vector<DecalPlan>& plans,
