@@ -17,13 +17,13 @@ Cone toCone(const ConeSums& s) {
   return c;
 }
 
-// Exactly half (a voxel centre on a face of a closed mesh sees its back faces over exactly
-// one hemisphere) must not flip with float noise: the margin (1e-4 of 2 pi, a fraction of a
-// texel up to cube 128) makes such voxels consistently exterior (docs/stability.md).
 ConeSums insideClosedGeometry() {
   return {glm::dvec3(0.0), 4.0 * std::numbers::pi, 4.0 * std::numbers::pi};
 }
 
+// Exactly half (a voxel centre on a face of a closed mesh sees its back faces over exactly
+// one hemisphere) must not flip with float noise: the margin (1e-4 of 2 pi, a fraction of a
+// texel up to cube 128) makes such voxels consistently exterior (docs/stability.md).
 bool isInterior(const ConeSums& s) {
   return s.backFacing > 2.0 * std::numbers::pi * (1.0 + 1e-4);
 }

@@ -70,33 +70,13 @@ bool onLattice(int c, int s, int n) {
 // nearest of the bounding spheres of the triangles' Morton-ordered runs of 64 (0 inside one).
 std::vector<double> surfaceDistanceLowerBounds(const TriangleMesh& object,
                                                const std::vector<glm::dvec3>& points) {
-  const Box b = object.bounds();
-  const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
-  const size_t triangles = object.triangleCount();
-  auto corner = [&](size_t t, int k) {
-    return glm::dvec3(object.positions[object.indices[3 * t + k]]);
-  };
-  std::vector<std::pair<uint32_t, uint32_t>> keyed(triangles);
-  for (size_t t = 0; t < triangles; ++t)
-    keyed[t] = {mortonCode(((corner(t, 0) + corner(t, 1) + corner(t, 2)) / 3.0 - b.min) / extent),
-                static_cast<uint32_t>(t)};
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<std::pair<glm::dvec3, double>> spheres;
-  for (size_t first = 0; first < triangles; first += 64) {
-    const size_t end = std::min(triangles, first + 64);
-    Box cb;
-    for (size_t k = first; k < end; ++k)
-      for (int c = 0; c < 3; ++c) cb.extend(corner(keyed[k].second, c));
-    double radius = 0.0;
-    for (size_t k = first; k < end; ++k)
-      for (int c = 0; c < 3; ++c)
-        radius = std::max(radius, glm::length(corner(keyed[k].second, c) - cb.center()));
-    spheres.push_back({cb.center(), radius});
-  }
+  const TriangleRuns runs =
+      mortonTriangleRuns(object.positions, object.indices, object.bounds(), 64);
   std::vector<double> bound(points.size(), std::numeric_limits<double>::infinity());
   for (size_t i = 0; i < points.size(); ++i)
-    for (const auto& [centre, radius] : spheres)
-      bound[i] = std::min(bound[i], std::max(0.0, glm::length(points[i] - centre) - radius));
+    for (const TriangleRuns::Run& run : runs.runs)
+      bound[i] =
+          std::min(bound[i], std::max(0.0, glm::length(points[i] - run.centre) - run.radius));
   return bound;
 }
 

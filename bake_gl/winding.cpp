@@ -97,28 +97,12 @@ WeldedMesh weldPositions(const TriangleMesh& mesh, const glm::dvec3& origin) {
 
 WindingProbe::WindingProbe(const std::vector<glm::vec3>& p, const std::vector<uint32_t>& indices,
                            const std::vector<uint8_t>& closed, const Box& b) {
-  // Morton order (as the clusters) keeps the chunks compact.
-  const glm::dvec3 extent = glm::max(b.size(), glm::dvec3(1e-30));
-  std::vector<std::pair<uint32_t, uint32_t>> keyed;
-  for (size_t t = 0; t < closed.size(); ++t) {
-    if (!closed[t]) continue;
-    const glm::dvec3 centre = (glm::dvec3(p[indices[3 * t]]) + glm::dvec3(p[indices[3 * t + 1]]) +
-                               glm::dvec3(p[indices[3 * t + 2]])) /
-                              3.0;
-    keyed.push_back({mortonCode((centre - b.min) / extent), static_cast<uint32_t>(t)});
-  }
-  std::stable_sort(keyed.begin(), keyed.end());
-  for (const auto& [key, t] : keyed)
+  const TriangleRuns runs = mortonTriangleRuns(p, indices, b, kChunkTriangles, closed);
+  for (uint32_t t : runs.order)
     for (int k = 0; k < 3; ++k) corners_.push_back(glm::dvec3(p[indices[3 * t + k]]));
-  for (size_t first = 0; first < keyed.size(); first += kChunkTriangles) {
-    const size_t end = std::min(keyed.size(), first + kChunkTriangles);
-    Box cb;
-    for (size_t k = 3 * first; k < 3 * end; ++k) cb.extend(corners_[k]);
-    Chunk c{static_cast<uint32_t>(3 * first), static_cast<uint32_t>(3 * end), cb.center(), 0.0};
-    for (size_t k = 3 * first; k < 3 * end; ++k)
-      c.radius = std::max(c.radius, glm::length(corners_[k] - c.centre));
-    chunks_.push_back(c);
-  }
+  for (const TriangleRuns::Run& run : runs.runs)
+    chunks_.push_back({static_cast<uint32_t>(3 * run.first), static_cast<uint32_t>(3 * run.end),
+                       run.centre, run.radius});
   scale_ = glm::length(b.size());
 }
 
