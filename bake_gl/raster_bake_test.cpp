@@ -123,6 +123,31 @@ TEST(RasterBake, TrianglesWithoutSamplesDroppedBitExactly) {
             fullStats.trianglesSubmitted);
 }
 
+// A cluster inside one face's frustum goes through that face alone: the same triangles reach GL
+// as through the six faces' outcodes, so the same sums bit for bit, near the surface (where
+// clusters straddle faces) and far from it (where most lie in one), with and without back-face
+// culling.
+TEST(RasterBake, SoleFaceClustersGiveTheSixFacesResult) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh mesh = shapes::uvSphere({0, 0, 0}, 1.0, 128, 64);
+  mesh.append(shapes::quadY(-1.0, 3.0), glm::dmat4(1.0));  // open: never back-face culled
+  std::vector<glm::dvec3> eyes = eyesAround(1.01, 8.0, 80);
+  eyes.push_back({1.0, 0.0, 0.0});  // on the surface: in every cluster's sphere around it
+  for (bool backFaces : {false, true}) {
+    std::vector<ConeSums> six(eyes.size()), sole(eyes.size());
+    RasterStats sixStats, soleStats;
+    makeRasterRenderer(*ctx, mesh, 16, 0.0, &sixStats, {.backFaces = backFaces, .soleFace = false})
+        ->render(eyes, six);
+    makeRasterRenderer(*ctx, mesh, 16, 0.0, &soleStats, {.backFaces = backFaces})
+        ->render(eyes, sole);
+    EXPECT_EQ(0, std::memcmp(six.data(), sole.data(), six.size() * sizeof(ConeSums)));
+    EXPECT_EQ(sixStats.trianglesSubmitted, soleStats.trianglesSubmitted);
+    EXPECT_EQ(sixStats.trianglesWithoutSamples, soleStats.trianglesWithoutSamples);
+    EXPECT_EQ(sixStats.clustersInOneFace, 0u);
+    EXPECT_GT(soleStats.clustersInOneFace, 0u);
+  }
+}
+
 TEST(RaycastBake, MatchesNaive) {
   auto ctx = gl::createContext(gl::Backend::Egl);
   TriangleMesh both = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});

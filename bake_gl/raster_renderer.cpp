@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -10,10 +11,14 @@
 #include <vector>
 
 #include <meshoptimizer.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <glm/gtc/type_ptr.hpp>
 
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
+#include "bake_gl/face_clip.h"
 #include "bake_gl/morton.h"
 #include "bake_gl/winding.h"
 #include "base/error.h"
@@ -25,45 +30,17 @@ namespace {
 
 constexpr int kSlots = 32;  // voxels per draw (the shader holds 64 eyes)
 constexpr size_t kClusterTriangles = 64;
+static_assert(3 * kClusterTriangles <= 256, "a corner names its cluster's vertex in a byte");
 
 struct AtlasVertex {
   glm::vec4 clip;  // in its face's camera, before the tile's placement in the atlas
   int32_t code;    // slot * 6 + face
 };
 
-// A cube face's right, up and forward as signed coordinate axes, as cubeFaces() has them
-// (checked where the renderer is built): each of the face camera's dot products is then one
-// signed component, exactly as glm::dot with the axis vector rounds it.
-struct FaceAxes {
-  int right, up, forward;
-  float rightSign, upSign, forwardSign;
-};
-constexpr std::array<FaceAxes, 6> kFaceAxes{{{2, 1, 0, 1.0f, 1.0f, 1.0f},
-                                             {2, 1, 0, -1.0f, 1.0f, -1.0f},
-                                             {0, 2, 1, -1.0f, -1.0f, 1.0f},
-                                             {0, 2, 1, -1.0f, 1.0f, -1.0f},
-                                             {0, 1, 2, -1.0f, 1.0f, 1.0f},
-                                             {0, 1, 2, 1.0f, 1.0f, -1.0f}}};
-
-bool matchesCubeFaces(const std::array<FaceAxes, 6>& axes) {
-  auto vectorOf = [](int axis, float sign) {
-    glm::dvec3 v(0.0);
-    v[axis] = sign;
-    return v;
-  };
-  for (int f = 0; f < 6; ++f) {
-    const CubeFace& face = cubeFaces()[f];
-    const FaceAxes& a = axes[f];
-    if (vectorOf(a.right, a.rightSign) != face.right || vectorOf(a.up, a.upSign) != face.up ||
-        vectorOf(a.forward, a.forwardSign) != face.forward)
-      return false;
-  }
-  return true;
-}
-
 struct Cluster {
   uint32_t firstIndex, indexCount;
-  glm::dvec3 centre;  // relative to the object's centre
+  uint32_t firstVertex, vertexCount;  // its distinct vertices, in Level::clusterVertices
+  glm::dvec3 centre;                  // relative to the object's centre
   double radius;
   // Where every triangle is culled as a back face (Level::planes): a normal cone
   // (meshopt_computeClusterBounds), so that an eye behind all of them skips the cluster at
@@ -82,6 +59,10 @@ struct Level {
   // culls; empty when the level has no closed component or culling is off.
   std::vector<glm::vec4> planes;
   std::vector<Cluster> clusters;
+  // Per cluster, its distinct vertices (at most 3 * kClusterTriangles) in order of first use;
+  // per corner of `indices`, that vertex's place in its cluster's list.
+  std::vector<uint32_t> clusterVertices;
+  std::vector<uint8_t> corners;
   std::vector<uint32_t> cellFirstCluster;  // kCells + 1 offsets into `clusters`
   std::vector<Box> cellBounds;             // per cell: see buildLevels
   double absoluteError = 0.0;              // object units
@@ -152,7 +133,19 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
     Box cb;
     for (size_t k = first * 3; k < (first + count) * 3; ++k)
       cb.extend(glm::dvec3(positions[level.indices[k]]));
-    Cluster c{static_cast<uint32_t>(first * 3), static_cast<uint32_t>(count * 3), cb.center(), 0.0};
+    Cluster c{static_cast<uint32_t>(first * 3),
+              static_cast<uint32_t>(count * 3),
+              static_cast<uint32_t>(level.clusterVertices.size()),
+              0,
+              cb.center(),
+              0.0};
+    for (size_t k = first * 3; k < (first + count) * 3; ++k) {
+      const auto begin = level.clusterVertices.begin() + c.firstVertex;
+      const auto at = std::find(begin, level.clusterVertices.end(), level.indices[k]);
+      level.corners.push_back(static_cast<uint8_t>(at - begin));
+      if (at == level.clusterVertices.end()) level.clusterVertices.push_back(level.indices[k]);
+    }
+    c.vertexCount = static_cast<uint32_t>(level.clusterVertices.size()) - c.firstVertex;
     for (size_t k = first * 3; k < (first + count) * 3; ++k)
       c.radius =
           std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
@@ -195,10 +188,7 @@ class RasterRenderer final : public ConeRenderer {
     positions_ = std::move(welded.positions);
     vertexCount_ = static_cast<uint32_t>(positions_.size());
     lastGroup_.assign(vertexCount_, ~0u);
-    eyeRelative_.resize(vertexCount_);
-    outcode_.resize(vertexCount_);
     localIndex_.resize(6 * size_t{vertexCount_});
-    tile_.resize(6 * size_t{vertexCount_});
     halfTile_ = 0.5f * static_cast<float>(n_);
     if (!matchesCubeFaces(kFaceAxes)) throw Error("raster bake: face axes differ from cubeFaces()");
     buildLevels(welded.indices);
@@ -363,6 +353,21 @@ class RasterRenderer final : public ConeRenderer {
     constexpr float kMargin = 1.0f / 64.0f;
     const glm::vec2 lo = glm::min(glm::min(pa, pb), pc) - (0.5f + kMargin);
     const glm::vec2 hi = glm::max(glm::max(pa, pb), pc) - (0.5f - kMargin);
+#if defined(__SSE2__)
+    // The box test below without branches: an integer lies in [clamped lo, clamped hi] on an
+    // axis exactly when floor(clamped hi) >= clamped lo.
+    {
+      const __m128 l = _mm_setr_ps(lo.x, lo.y, 0.0f, 0.0f),
+                   h = _mm_setr_ps(hi.x, hi.y, -1.0f, -1.0f);
+      const __m128 clampedLo = _mm_min_ps(_mm_max_ps(l, _mm_setzero_ps()), _mm_set1_ps(float(n_)));
+      const __m128 clampedHi =
+          _mm_min_ps(_mm_max_ps(h, _mm_set1_ps(-1.0f)), _mm_set1_ps(float(n_ - 1)));
+      const __m128 truncated = _mm_cvtepi32_ps(_mm_cvttps_epi32(clampedHi));
+      const __m128 floorHi =
+          _mm_sub_ps(truncated, _mm_and_ps(_mm_cmpgt_ps(truncated, clampedHi), _mm_set1_ps(1.0f)));
+      if ((_mm_movemask_ps(_mm_cmpge_ps(floorHi, clampedLo)) & 3) != 3) return false;
+    }
+#endif
     glm::ivec2 first, last;
     for (int axis = 0; axis < 2; ++axis) {
       // Clamped first, the same integers as max(0, ceil(lo)) and min(n - 1, floor(hi)), without
@@ -394,10 +399,10 @@ class RasterRenderer final : public ConeRenderer {
 
   // A triangle listed in several cells is drawn from the first of them that chose its level.
   bool drawnFrom(const Level& level, int cell, size_t triangle) const {
-    const uint16_t span = level.spans[triangle];
+    const uint32_t span = level.spans[triangle];
+    if ((span & 63u) == span >> 6) return true;  // one cell: its low corner is its high one
     const int lx = span & 3, ly = span >> 2 & 3, lz = span >> 4 & 3;
     const int hx = span >> 6 & 3, hy = span >> 8 & 3, hz = span >> 10 & 3;
-    if (lx == hx && ly == hy && lz == hz) return true;
     for (int z = lz; z <= hz; ++z)
       for (int y = ly; y <= hy; ++y)
         for (int x = lx; x <= hx; ++x) {
@@ -407,32 +412,32 @@ class RasterRenderer final : public ConeRenderer {
     return false;
   }
 
-  // A vertex seen from the current voxel: its position relative to the eye and, per face, the
-  // outcode of its clip position (kOutcodeBits bits: left, right, below, above, behind).
-  static constexpr int kOutcodeBits = 5;
+  // What a triangle's corners need to join a face's list for the current voxel.
+  struct FaceDraw {
+    size_t slot;
+    glm::vec3 eye;
+    float depthA, depthB;
+    uint32_t group;  // the voxel's number for lastGroup_
+  };
 
-  // Also the vertex's position in the tile of each face it lies in front of, in pixels (the
-  // samples sit at i + 0.5).
-  void transformVertex(uint32_t v, const glm::vec3& eyeF, float depthA, float depthB) {
-    const glm::vec3 p = positions_[v] - eyeF;
-    eyeRelative_[v] = p;
-    uint32_t code = 0;
-    for (int f = 0; f < 6; ++f) {
-      const glm::vec4 q = clipPosition(f, p, depthA, depthB);
-      const uint32_t outside = (q.x < -q.w ? 1u : 0u) | (q.x > q.w ? 2u : 0u) |
-                               (q.y < -q.w ? 4u : 0u) | (q.y > q.w ? 8u : 0u) |
-                               (q.w <= 0.0f ? 16u : 0u);
-      code |= outside << (kOutcodeBits * f);
-      if (q.w > 0.0f) tile_[6 * v + f] = (glm::vec2(q) / q.w + 1.0f) * halfTile_;
-      localIndex_[6 * v + f] = ~0u;
+  // Appends a triangle (its cluster's vertices and the corners' places among them) to face f's
+  // list, each vertex copied once per face and voxel.
+  void emit(const FaceDraw& d, int f, const uint32_t* clusterVertex, const uint8_t* corner) {
+    const int32_t code = static_cast<int32_t>(d.slot) * 6 + f;
+    for (int j = 0; j < 3; ++j) {
+      const uint32_t v = clusterVertex[corner[j]];
+      if (lastGroup_[v] != d.group) {
+        lastGroup_[v] = d.group;
+        std::fill_n(&localIndex_[6 * v], 6, ~0u);
+      }
+      uint32_t& local = localIndex_[6 * v + f];
+      if (local == ~0u) {
+        local = static_cast<uint32_t>(faceVertices_[f].size());
+        faceVertices_[f].push_back(
+            {clipPosition(f, positions_[v] - d.eye, d.depthA, d.depthB), code});
+      }
+      faceIndices_[f].push_back(local);
     }
-    outcode_[v] = code;
-  }
-
-  static glm::vec4 clipPosition(int f, const glm::vec3& p, float depthA, float depthB) {
-    const FaceAxes& a = kFaceAxes[f];
-    const float depth = a.forwardSign * p[a.forward];
-    return {a.rightSign * p[a.right], a.upSign * p[a.up], -depthA * depth + depthB, depth};
   }
 
   void renderBatch(std::span<const glm::dvec3> centres, std::span<ConeSums> out) {
@@ -481,55 +486,95 @@ class RasterRenderer final : public ConeRenderer {
           const glm::dvec3 d = c.centre - eye;
           const double r = c.radius * kSqrt2;
           const bool containsEye = glm::dot(d, d) <= c.radius * c.radius;
+          // Where the sphere lies inside one face's frustum by more than the float rounding
+          // of its vertices seen from the eye, that face is the only one each of them is
+          // inside, and in front of: the sole face, whose outcodes need not be formed.
+          const double margin = 1e-5 * (glm::length(c.centre) + glm::length(eye) + c.radius);
           uint32_t faces = 0;
+          int soleFace = -1;
           for (int f = 0; f < 6; ++f) {
             const FaceAxes& a = kFaceAxes[f];
             const double fw = a.forwardSign * d[a.forward], rw = a.rightSign * d[a.right],
                          uw = a.upSign * d[a.up];
             if (containsEye || !(fw - rw < -r || fw + rw < -r || fw - uw < -r || fw + uw < -r))
               faces |= 1u << f;
+            const double inner = r + margin;
+            if (!containsEye && fw - rw > inner && fw + rw > inner && fw - uw > inner &&
+                fw + uw > inner)
+              soleFace = f;
           }
           if (!faces) continue;
-          for (uint32_t k = c.firstIndex; k < c.firstIndex + c.indexCount; k += 3) {
-            if (cullHere) {
-              const glm::vec4& plane = level.planes[k / 3];
-              if (glm::dot(glm::vec3(plane), eyeF) < plane.w) continue;
+          const uint32_t* clusterVertex = &level.clusterVertices[c.firstVertex];
+          const uint32_t firstTriangle = c.firstIndex / 3, triangleCount = c.indexCount / 3;
+          auto backFacing = [&](uint32_t triangle) {
+            const glm::vec4& plane = level.planes[triangle];
+            return glm::dot(glm::vec3(plane), eyeF) < plane.w;
+          };
+          const FaceDraw draw{s, eyeF, depthA, depthB, group};
+          if (soleFace >= 0 && culling_.soleFace) {
+            if (stats_) ++stats_->clustersInOneFace;
+            const int f = soleFace;
+            const FaceAxes& a = kFaceAxes[f];
+            for (uint32_t j = 0; j < c.vertexCount; ++j) {
+              const glm::vec3 p = positions_[clusterVertex[j]] - eyeF;
+              const float w = a.forwardSign * p[a.forward];
+              soleTile_[j] =
+                  (glm::vec2(a.rightSign * p[a.right], a.upSign * p[a.up]) / w + 1.0f) * halfTile_;
             }
-            const uint32_t a = level.indices[k], b = level.indices[k + 1],
-                           cc = level.indices[k + 2];
-            for (uint32_t v : {a, b, cc})
-              if (lastGroup_[v] != group) {
-                lastGroup_[v] = group;
-                transformVertex(v, eyeF, depthA, depthB);
-              }
-            // A triangle wholly outside one side of a face's frustum, or behind its eye, is
-            // dropped for that face here: cheaper than in GL's front end.
-            const uint32_t allOutside = outcode_[a] & outcode_[b] & outcode_[cc];
-            const uint32_t anyBehind = outcode_[a] | outcode_[b] | outcode_[cc];
-            uint32_t drawn = 0;
-            for (int f = 0; f < 6; ++f)
-              if ((faces >> f & 1u) && !(allOutside >> (kOutcodeBits * f) & 31u)) drawn |= 1u << f;
-            if (!drawn || !drawnFrom(level, cell, k / 3)) continue;
-            for (int f = 0; f < 6; ++f) {
-              if (!(drawn >> f & 1u)) continue;
-              // A triangle in front of the eye lies within its corners' projection; when that
-              // box holds no sample of the tile, the triangle covers none and changes nothing.
-              const bool inFront = !(anyBehind >> (kOutcodeBits * f) & 16u);
-              if (culling_.sampleless && inFront &&
-                  !holdsSamples(tile_[6 * a + f], tile_[6 * b + f], tile_[6 * cc + f])) {
+            for (uint32_t triangle = firstTriangle; triangle < firstTriangle + triangleCount;
+                 ++triangle) {
+              if (cullHere && backFacing(triangle)) continue;
+              if (!drawnFrom(level, cell, triangle)) continue;
+              const uint8_t* corner = &level.corners[3 * triangle];
+              if (culling_.sampleless &&
+                  !holdsSamples(soleTile_[corner[0]], soleTile_[corner[1]], soleTile_[corner[2]])) {
                 if (stats_) ++stats_->trianglesWithoutSamples;
                 continue;
               }
-              const int32_t code = static_cast<int32_t>(s) * 6 + f;
-              for (uint32_t v : {a, b, cc}) {
-                uint32_t& local = localIndex_[6 * v + f];
-                if (local == ~0u) {
-                  local = static_cast<uint32_t>(faceVertices_[f].size());
-                  faceVertices_[f].push_back(
-                      {clipPosition(f, eyeRelative_[v], depthA, depthB), code});
-                }
-                faceIndices_[f].push_back(local);
+              emit(draw, f, clusterVertex, corner);
+            }
+            continue;
+          }
+          // Otherwise the cluster's vertices' outcodes, each vertex once, and without
+          // branches, per triangle the faces it may be drawn on, each face's bit where its
+          // outcode starts: not a back face, and not wholly outside one side of that face's
+          // frustum or behind its eye (cheaper here than in GL's front end). Bit
+          // kOutcodeBits * f of `outside` ORs face f's outcode bits.
+          for (uint32_t j = 0; j < c.vertexCount; ++j)
+            clusterOutcode_[j] = clipOutcodesFast(positions_[clusterVertex[j]] - eyeF, halfTile_,
+                                                  &clusterTile_[6 * j]);
+          uint32_t facesAt = 0;
+          for (int f = 0; f < 6; ++f) facesAt |= (faces >> f & 1u) << (kOutcodeBits * f);
+          uint32_t candidates = 0;
+          for (uint32_t t = 0; t < triangleCount; ++t) {
+            const uint8_t* corner = &level.corners[3 * (firstTriangle + t)];
+            const uint32_t allOutside = clusterOutcode_[corner[0]] & clusterOutcode_[corner[1]] &
+                                        clusterOutcode_[corner[2]];
+            const uint32_t outside =
+                allOutside | allOutside >> 1 | allOutside >> 2 | allOutside >> 3 | allOutside >> 4;
+            uint32_t drawn = facesAt & ~outside;
+            if (cullHere) drawn = backFacing(firstTriangle + t) ? 0u : drawn;
+            candidate_[candidates] = {t, drawn};
+            candidates += drawn != 0u ? 1u : 0u;
+          }
+          for (uint32_t n = 0; n < candidates; ++n) {
+            const uint32_t triangle = firstTriangle + candidate_[n].triangle;
+            if (!drawnFrom(level, cell, triangle)) continue;
+            const uint8_t* corner = &level.corners[3 * triangle];
+            const uint32_t anyBehind = clusterOutcode_[corner[0]] | clusterOutcode_[corner[1]] |
+                                       clusterOutcode_[corner[2]];
+            for (uint32_t bits = candidate_[n].faces; bits != 0u; bits &= bits - 1u) {
+              const int f = std::countr_zero(bits) / kOutcodeBits;
+              // A triangle in front of the eye lies within its corners' projection; when that
+              // box holds no sample of the tile, the triangle covers none and changes nothing.
+              const bool inFront = !(anyBehind >> (kOutcodeBits * f) & kBehind);
+              if (culling_.sampleless && inFront &&
+                  !holdsSamples(clusterTile_[6 * corner[0] + f], clusterTile_[6 * corner[1] + f],
+                                clusterTile_[6 * corner[2] + f])) {
+                if (stats_) ++stats_->trianglesWithoutSamples;
+                continue;
               }
+              emit(draw, f, clusterVertex, corner);
             }
           }
         }
@@ -609,12 +654,18 @@ class RasterRenderer final : public ConeRenderer {
   std::array<const Level*, kCells> chosen_{};
   std::vector<uint32_t> indices_;
   std::vector<AtlasVertex> vertices_;
-  // Per vertex, for the voxel numbered lastGroup_ (transformVertex); the last two per vertex
-  // and face, tile_ only where the vertex is in front of the face.
-  std::vector<uint32_t> lastGroup_, outcode_;
-  std::vector<glm::vec3> eyeRelative_;
-  std::vector<uint32_t> localIndex_;
-  std::vector<glm::vec2> tile_;
+  // Per vertex and face, its place in the face's vertex list for the voxel numbered
+  // lastGroup_[vertex], or ~0u.
+  std::vector<uint32_t> lastGroup_, localIndex_;
+  // The current cluster's vertices' outcodes and tile positions (clipOutcodes), and its
+  // triangles that pass the branch-free tests with their faces.
+  std::array<uint32_t, 3 * kClusterTriangles> clusterOutcode_{};
+  std::array<glm::vec2, 6 * 3 * kClusterTriangles> clusterTile_{};
+  std::array<glm::vec2, 3 * kClusterTriangles> soleTile_{};  // in the sole face's tile
+  struct Candidate {
+    uint32_t triangle, faces;  // within the cluster; face f at bit kOutcodeBits * f
+  };
+  std::array<Candidate, kClusterTriangles> candidate_{};
   std::array<std::vector<AtlasVertex>, 6> faceVertices_;
   std::array<std::vector<uint32_t>, 6> faceIndices_;
   float halfTile_ = 0.0f;

@@ -10,6 +10,9 @@
 // of those components are not drawn, since none of them can be the nearest surface there;
 // voxels inside one (bakeField does not send those), or where the ray cannot tell, see
 // everything.
+// A cluster whose bounding sphere lies inside one face's frustum is projected into that face's
+// tile alone; otherwise each vertex gets its six faces' outcodes (face_clip.h) and the
+// triangles their faces without branches, before the few left are tested against samples.
 // Samples: a triangle whose projection cannot cover a texel centre of its tile (its box holds
 // none, or holds a few that each lie outside one of its edges, with a margin for GL's
 // rounding) is not drawn either.  Both leave every texel, so every sum, as the full draw has
@@ -33,6 +36,7 @@ struct RasterStats {
   size_t voxelsCullingBackFaces = 0;   // voxels outside every closed component
   size_t clustersBackFacing = 0;       // (cluster, face) pairs skipped whole by their normal cone
   size_t trianglesWithoutSamples = 0;  // (triangle, face) pairs dropped as covering no sample
+  size_t clustersInOneFace = 0;        // clusters tested in their sole face's tile only
 };
 
 // What the raster path culls beyond the face frusta (each keeps the field as it is; off only
@@ -42,6 +46,9 @@ struct RasterCulling {
   bool cones = true;       // with backFaces: whole clusters by their normal cones first
   bool sampleless = true;  // triangles whose projection holds no texel centre
   bool edges = true;       // with sampleless: also those whose few centres lie outside an edge
+  // Not a cull: a cluster whose bounding sphere lies inside one face's frustum is projected
+  // into that face alone, without the six faces' outcodes (the same triangles either way).
+  bool soleFace = true;
 };
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
