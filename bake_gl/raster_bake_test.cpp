@@ -148,6 +148,18 @@ TEST(RasterBake, SoleFaceClustersGiveTheSixFacesResult) {
   }
 }
 
+// The sample test's margin covers GL's snapping: llvmpipe's 8 sub-pixel bits keep the 1/64 px
+// margin; at the 4 bits GL allows, a corner may move by 1/32 px, and the margin grows past it.
+TEST(RasterBake, SampleMarginCoversTheSubpixelSnapping) {
+  EXPECT_FLOAT_EQ(sampleMarginPixels(8), 1.0f / 64.0f);
+  EXPECT_FLOAT_EQ(sampleMarginPixels(12), 1.0f / 64.0f);
+  EXPECT_GE(sampleMarginPixels(4), 2.0f / 32.0f);
+  EXPECT_GE(sampleMarginPixels(6), 2.0f / 128.0f);
+  EXPECT_EQ(sampleMarginPixels(0), sampleMarginPixels(4));  // a GL that says less than allowed
+  for (int bits = 4; bits <= 16; ++bits)
+    EXPECT_GE(sampleMarginPixels(bits), 2.0f * std::ldexp(1.0f, -(bits + 1))) << bits;
+}
+
 TEST(RaycastBake, MatchesNaive) {
   auto ctx = gl::createContext(gl::Backend::Egl);
   TriangleMesh both = shapes::box({-0.7, -0.3, -0.5}, {0.6, 0.4, 0.5});

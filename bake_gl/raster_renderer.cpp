@@ -191,6 +191,9 @@ class RasterRenderer final : public ConeRenderer {
     localIndex_.resize(6 * size_t{vertexCount_});
     halfTile_ = 0.5f * static_cast<float>(n_);
     if (!matchesCubeFaces(kFaceAxes)) throw Error("raster bake: face axes differ from cubeFaces()");
+    GLint subpixelBits = 0;
+    gl_.GetIntegerv(GL_SUBPIXEL_BITS, &subpixelBits);
+    sampleMargin_ = sampleMarginPixels(subpixelBits);
     buildLevels(welded.indices);
     outsideLevel_.assign(levels_.size(), int8_t{-1});
 
@@ -346,11 +349,11 @@ class RasterRenderer final : public ConeRenderer {
   }
 
   // Whether a triangle's three projected corners may cover a sample of the tile, with a margin
-  // for GL's own rounding and sub-pixel snapping (a few 1/256 px), so that it never drops a
+  // for GL's own rounding and sub-pixel snapping (sampleMarginPixels), so that it never drops a
   // triangle GL would sample: false when their box holds no sample on one axis, or when it
   // holds a few and each lies clearly outside one of the triangle's edges.
   bool holdsSamples(const glm::vec2& pa, const glm::vec2& pb, const glm::vec2& pc) const {
-    constexpr float kMargin = 1.0f / 64.0f;
+    const float kMargin = sampleMargin_;
     const glm::vec2 lo = glm::min(glm::min(pa, pb), pc) - (0.5f + kMargin);
     const glm::vec2 hi = glm::max(glm::max(pa, pb), pc) - (0.5f - kMargin);
 #if defined(__SSE2__)
@@ -669,6 +672,7 @@ class RasterRenderer final : public ConeRenderer {
   std::array<std::vector<AtlasVertex>, 6> faceVertices_;
   std::array<std::vector<uint32_t>, 6> faceIndices_;
   float halfTile_ = 0.0f;
+  float sampleMargin_ = 1.0f / 64.0f;  // sampleMarginPixels for this GL
   uint32_t groupCounter_ = 0;
   int atlasW_ = 0, atlasH_ = 0;
   gl::Program program_, reduce_;
@@ -680,6 +684,14 @@ class RasterRenderer final : public ConeRenderer {
 };
 
 }  // namespace
+
+float sampleMarginPixels(int subpixelBits) {
+  // GL snaps window positions to 2^-bits px (GL ES requires at least 4 bits): each
+  // corner moves by up to half of that, and the tile positions differ from GL's by float
+  // rounding; four times the snap, and never under 1/64 px.
+  const int bits = std::clamp(subpixelBits, 4, 16);
+  return std::max(1.0f / 64.0f, 4.0f * std::ldexp(1.0f, -(bits + 1)));
+}
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
                                                  int cube, double lodErrorTexels,

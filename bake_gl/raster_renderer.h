@@ -14,9 +14,9 @@
 // tile alone; otherwise each vertex gets its six faces' outcodes (face_clip.h) and the
 // triangles their faces without branches, before the few left are tested against samples.
 // Samples: a triangle whose projection cannot cover a texel centre of its tile (its box holds
-// none, or holds a few that each lie outside one of its edges, with a margin for GL's
-// rounding) is not drawn either.  Both leave every texel, so every sum, as the full draw has
-// it.
+// none, or holds a few that each lie outside one of its edges, with a margin for GL's rounding
+// and snapping, from its GL_SUBPIXEL_BITS) is not drawn either.  Both leave every texel, so
+// every sum, as the full draw has it.
 // On llvmpipe the cost is the rasteriser's front end per submitted triangle (vertex shading,
 // setup and binning run on the calling thread), so what matters is how many (triangle, face)
 // pairs reach GL: RasterStats counts them.
@@ -50,6 +50,10 @@ struct RasterCulling {
   // into that face alone, without the six faces' outcodes (the same triangles either way).
   bool soleFace = true;
 };
+
+// The margin of the sample test, in tile pixels, for a GL with this GL_SUBPIXEL_BITS: 1/64 on
+// llvmpipe (8 bits), 1/8 at the 4 bits GL allows.
+float sampleMarginPixels(int subpixelBits);
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
                                                  int cube, double lodErrorTexels,
