@@ -123,6 +123,9 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
     if (!planes.empty()) level.planes.push_back(planes[t]);
   }
   level.cellFirstCluster.assign(kCells + 1, 0);
+  // Per vertex, its place in the cluster being built.
+  constexpr uint32_t kNoLocal = ~0u;
+  std::vector<uint32_t> localOf(positions.size(), kNoLocal);
   for (size_t first = 0; first < triangles;) {
     const uint64_t cell = keyed[first].first >> 32;
     size_t count = 1;
@@ -140,12 +143,16 @@ Level clusterise(const std::vector<glm::vec3>& positions, const std::vector<uint
               cb.center(),
               0.0};
     for (size_t k = first * 3; k < (first + count) * 3; ++k) {
-      const auto begin = level.clusterVertices.begin() + c.firstVertex;
-      const auto at = std::find(begin, level.clusterVertices.end(), level.indices[k]);
-      level.corners.push_back(static_cast<uint8_t>(at - begin));
-      if (at == level.clusterVertices.end()) level.clusterVertices.push_back(level.indices[k]);
+      uint32_t& local = localOf[level.indices[k]];
+      if (local == kNoLocal) {
+        local = static_cast<uint32_t>(level.clusterVertices.size()) - c.firstVertex;
+        level.clusterVertices.push_back(level.indices[k]);
+      }
+      level.corners.push_back(static_cast<uint8_t>(local));
     }
     c.vertexCount = static_cast<uint32_t>(level.clusterVertices.size()) - c.firstVertex;
+    for (uint32_t j = c.firstVertex; j < c.firstVertex + c.vertexCount; ++j)
+      localOf[level.clusterVertices[j]] = kNoLocal;
     for (size_t k = first * 3; k < (first + count) * 3; ++k)
       c.radius =
           std::max(c.radius, glm::length(glm::dvec3(positions[level.indices[k]]) - c.centre));
