@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "bake_gl/face_clip.h"
 #include "bake_gl/field_baker.h"
 #include "bake_gl/naive_renderer.h"
 #include "bake_gl/raster_renderer.h"
@@ -145,6 +146,42 @@ TEST(RasterBake, SoleFaceClustersGiveTheSixFacesResult) {
     EXPECT_EQ(sixStats.trianglesWithoutSamples, soleStats.trianglesWithoutSamples);
     EXPECT_EQ(sixStats.clustersInOneFace, 0u);
     EXPECT_GT(soleStats.clustersInOneFace, 0u);
+  }
+}
+
+// Without the back-face and sample tests, a triangle reaches a face's list exactly when its
+// corners are not all outside one side of the face's frustum (or all behind its eye): the
+// clusters' sphere tests never drop more than that. Counted here from the scalar outcodes of
+// the positions as the renderer rounds them (relative to the mesh's centre, then to the eye),
+// with the sole-face path on and off.
+TEST(RasterBake, FrustumCullKeepsExactlyThePairsNotOutsideOneSide) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh mesh = shapes::uvSphere({0.1, -0.2, 0.3}, 1.0, 48, 24);
+  mesh.append(shapes::box({1.2, -0.5, -0.5}, {1.6, 0.5, 0.5}), glm::dmat4(1.0));
+  std::vector<glm::dvec3> eyes = eyesAround(0.3, 5.0, 40);  // inside the sphere too
+  eyes.push_back({1.4, 0.0, 0.0});                          // inside the box
+  const glm::dvec3 origin = mesh.bounds().center();
+  size_t expected = 0;
+  for (const glm::dvec3& eye : eyes) {
+    const glm::vec3 eyeF(eye - origin);
+    for (size_t k = 0; k < mesh.indices.size(); k += 3) {
+      uint32_t allOutside = ~0u;
+      for (int j = 0; j < 3; ++j) {
+        glm::vec2 tile[6];
+        const glm::vec3 local(glm::dvec3(mesh.positions[mesh.indices[k + j]]) - origin);
+        allOutside &= clipOutcodes(local - eyeF, 8.0f, tile);
+      }
+      for (int f = 0; f < 6; ++f) expected += (allOutside >> (kOutcodeBits * f) & 31u) ? 0 : 1;
+    }
+  }
+  for (bool soleFace : {true, false}) {
+    std::vector<ConeSums> sums(eyes.size());
+    RasterStats stats;
+    makeRasterRenderer(*ctx, mesh, 16, 0.0, &stats,
+                       {.backFaces = false, .sampleless = false, .soleFace = soleFace})
+        ->render(eyes, sums);
+    EXPECT_EQ(stats.trianglesSubmitted, expected) << "soleFace " << soleFace;
+    EXPECT_EQ(stats.clustersInOneFace > 0, soleFace);
   }
 }
 

@@ -695,7 +695,7 @@ class RasterRenderer final : public ConeRenderer {
 float sampleMarginPixels(int subpixelBits) {
   // GL snaps window positions to 2^-bits px (GL ES requires at least 4 bits): each
   // corner moves by up to half of that, and the tile positions differ from GL's by float
-  // rounding; four times the snap, and never under 1/64 px.
+  // rounding; four times a corner's largest move, and never under 1/64 px.
   const int bits = std::clamp(subpixelBits, 4, 16);
   return std::max(1.0f / 64.0f, 4.0f * std::ldexp(1.0f, -(bits + 1)));
 }

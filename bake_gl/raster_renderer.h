@@ -52,7 +52,8 @@ struct RasterCulling {
 };
 
 // The margin of the sample test, in tile pixels, for a GL with this GL_SUBPIXEL_BITS: 1/64 on
-// llvmpipe (8 bits), 1/8 at the 4 bits GL allows.
+// llvmpipe (8 bits) and wherever there are 7 or more, 1/8 at the 4 bits GL allows (or when GL
+// reports fewer): a wider margin only drops fewer triangles.
 float sampleMarginPixels(int subpixelBits);
 
 std::unique_ptr<ConeRenderer> makeRasterRenderer(gl::Context& ctx, const TriangleMesh& object,
