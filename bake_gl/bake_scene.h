@@ -31,8 +31,8 @@ inline constexpr int kDefaultLongestRes = 16;
 
 struct BakeOptions {
   std::filesystem::path outDir = "out";
-  std::vector<std::string>
-      objects;  // --object; empty = the nodes with extras.aofield or extras.aodecal
+  // --object; empty = the nodes with extras.aofield or extras.aodecal
+  std::vector<std::string> objects;
   std::optional<glm::ivec3> res;  // overrides extras
   std::optional<int> cube;
   std::optional<double> padding;
@@ -50,8 +50,8 @@ struct BakeOptions {
   bool decalFillInterior = true;
   int decalAzimuths = 64;
   int decalRays = 256;
-  bool decalsAsFields =
-      false;  // bake the extras.aodecal nodes as fields (the report's same-memory comparison)
+  // Bake the extras.aodecal nodes as fields (the report's same-memory comparison).
+  bool decalsAsFields = false;
 };
 
 struct ObjectPlan {

@@ -40,12 +40,19 @@ inline glm::vec4 clipPosition(int f, const glm::vec3& p, float depthA, float dep
   return {a.rightSign * p[a.right], a.upSign * p[a.up], -depthA * depth + depthB, depth};
 }
 
+// p's position in face f's tile, in pixels, where p lies in front of the face (w > 0).
+inline glm::vec2 tilePosition(int f, const glm::vec3& p, float halfTile) {
+  const FaceAxes& a = kFaceAxes[f];
+  const float w = a.forwardSign * p[a.forward];
+  return (glm::vec2(a.rightSign * p[a.right], a.upSign * p[a.up]) / w + 1.0f) * halfTile;
+}
+
 // Outcode bits per face, face f's at kOutcodeBits * f: left, right, below, above, behind.
 inline constexpr int kOutcodeBits = 5;
 inline constexpr uint32_t kBehind = 16u;
 
-// The six outcodes of p and, for each face p lies in front of (w > 0), tile[f] = (xy / w + 1)
-// * halfTile; tile[f] of a face p is behind is left as it was.
+// The six outcodes of p and, for each face p lies in front of (w > 0), tile[f] =
+// tilePosition(f, p, halfTile); tile[f] of a face p is behind is left as it was.
 inline uint32_t clipOutcodes(const glm::vec3& p, float halfTile, glm::vec2* tile) {
   uint32_t code = 0;
   for (int f = 0; f < 6; ++f) {
@@ -55,7 +62,7 @@ inline uint32_t clipOutcodes(const glm::vec3& p, float halfTile, glm::vec2* tile
     const uint32_t outside = (x < -w ? 1u : 0u) | (x > w ? 2u : 0u) | (y < -w ? 4u : 0u) |
                              (y > w ? 8u : 0u) | (w <= 0.0f ? kBehind : 0u);
     code |= outside << (kOutcodeBits * f);
-    if (w > 0.0f) tile[f] = (glm::vec2(x, y) / w + 1.0f) * halfTile;
+    if (w > 0.0f) tile[f] = tilePosition(f, p, halfTile);
   }
   return code;
 }

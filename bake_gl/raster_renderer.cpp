@@ -480,7 +480,7 @@ class RasterRenderer final : public ConeRenderer {
         faceVertices_[f].clear();
         faceIndices_[f].clear();
       }
-      const uint32_t group = groupCounter_++;
+      const FaceDraw draw{s, eyeF, depthA, depthB, groupCounter_++};
       for (int cell = 0; cell < kCells; ++cell) {
         const Level& level = *chosen_[cell];
         const bool cullHere = cullBack && !level.planes.empty() && outside(level, eye);
@@ -520,17 +520,11 @@ class RasterRenderer final : public ConeRenderer {
             const glm::vec4& plane = level.planes[triangle];
             return glm::dot(glm::vec3(plane), eyeF) < plane.w;
           };
-          const FaceDraw draw{s, eyeF, depthA, depthB, group};
           if (soleFace >= 0 && culling_.soleFace) {
             if (stats_) ++stats_->clustersInOneFace;
             const int f = soleFace;
-            const FaceAxes& a = kFaceAxes[f];
-            for (uint32_t j = 0; j < c.vertexCount; ++j) {
-              const glm::vec3 p = positions_[clusterVertex[j]] - eyeF;
-              const float w = a.forwardSign * p[a.forward];
-              soleTile_[j] =
-                  (glm::vec2(a.rightSign * p[a.right], a.upSign * p[a.up]) / w + 1.0f) * halfTile_;
-            }
+            for (uint32_t j = 0; j < c.vertexCount; ++j)
+              soleTile_[j] = tilePosition(f, positions_[clusterVertex[j]] - eyeF, halfTile_);
             for (uint32_t triangle = firstTriangle; triangle < firstTriangle + triangleCount;
                  ++triangle) {
               if (cullHere && backFacing(triangle)) continue;
