@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "base/error.h"
 #include "base/gbuffer.h"
@@ -21,6 +22,7 @@ struct TruthArgs {
   std::string png;
   long long rays = 256;
   std::string occluders = "baked";
+  std::vector<std::string> objects;
   uint64_t seed = 1;
   int threads = 0;
 };
@@ -43,6 +45,8 @@ Action addTruthCommand(CLI::App& app) {
   c->add_option("--occluders", args->occluders,
                 "baked: the extras.aofield / extras.aodecal nodes and their subtrees; all: every mesh")
       ->capture_default_str();
+  c->add_option("--object", args->objects,
+                "With --occluders baked: the baked nodes (by name), as given to aofield bake --object; repeatable");
   c->add_option("--seed", args->seed, "Seed of the per-pixel sample randomisation")->capture_default_str();
   c->add_option("--threads", args->threads, "Worker threads, 0 = all cores")->capture_default_str();
   c->add_option("--png", args->png, "Also write the AO as an 8-bit grey PNG");
@@ -54,6 +58,9 @@ Action addTruthCommand(CLI::App& app) {
     if (args->occluders == "baked") o.occluders = measure::TruthOptions::Occluders::Baked;
     else if (args->occluders == "all") o.occluders = measure::TruthOptions::Occluders::All;
     else throw Error("--occluders '" + args->occluders + "': expected baked or all");
+    if (!args->objects.empty() && o.occluders != measure::TruthOptions::Occluders::Baked)
+      throw Error("--object names the baked occluders; it does not go with --occluders all");
+    o.objects = args->objects;
     if (args->threads < 0 || args->threads > 1024) throw Error("--threads must be between 0 and 1024");
     o.threads = args->threads;
     o.seed = args->seed;
@@ -61,11 +68,18 @@ Action addTruthCommand(CLI::App& app) {
     if (!args->png.empty()) checkOutputDirectory(args->png, "--png");
 
     const Scene scene = Scene::load(args->scene);
+    measure::checkObjectsNamed(scene, o);
     const GBuffer gbuffer = GBuffer::read(args->gbuffer);
     if (gbuffer.sceneHash != scene.contentHash())
       std::fprintf(stderr, "aofield truth: warning: %s was rendered from %s, not from %s (sha256 %s)\n",
                    args->gbuffer.c_str(), gbuffer.sceneHash.empty() ? "an unrecorded scene" : gbuffer.sceneHash.c_str(),
                    args->scene.c_str(), scene.contentHash().c_str());
+
+    if (measure::bakedOccludersUndeclared(scene, o))
+      std::fprintf(stderr,
+                   "aofield truth: %s: no node carries extras.aofield or extras.aodecal and no --object was given; "
+                   "every mesh occludes (as --occluders all)\n",
+                   args->scene.c_str());
 
     const auto start = std::chrono::steady_clock::now();
     const AoImage truth = measure::computeTruth(scene, gbuffer, o);

@@ -14,17 +14,35 @@
 
 namespace aof::measure {
 
-TriangleMesh occluderGeometry(const Scene& scene, TruthOptions::Occluders occluders) {
+bool bakedOccludersUndeclared(const Scene& scene, const TruthOptions& options) {
+  if (options.occluders != TruthOptions::Occluders::Baked || !options.objects.empty()) return false;
+  return std::none_of(scene.nodes().begin(), scene.nodes().end(),
+                      [](const Node& n) { return n.field || n.decal; });
+}
+
+void checkObjectsNamed(const Scene& scene, const TruthOptions& options) {
+  for (const std::string& name : options.objects)
+    if (scene.findNode(name) < 0) throw Error(scene.displayName() + ": --object: no node named '" + name + "'");
+}
+
+TriangleMesh occluderGeometry(const Scene& scene, const TruthOptions& options) {
+  checkObjectsNamed(scene, options);
   std::vector<int> nodeOfTriangle;
   TriangleMesh world = scene.worldGeometry(&nodeOfTriangle);
   world.normals.clear();
-  if (occluders == TruthOptions::Occluders::All) return world;
+  if (options.occluders == TruthOptions::Occluders::All || bakedOccludersUndeclared(scene, options))
+    return world;
 
   const std::vector<Node>& nodes = scene.nodes();
+  std::vector<char> named(nodes.size(), 0);
+  for (const std::string& name : options.objects) named[scene.findNode(name)] = 1;
+  auto isBaked = [&](int a) {
+    return options.objects.empty() ? nodes[a].field || nodes[a].decal : named[a] != 0;
+  };
   std::vector<char> baked(nodes.size(), 0);
   for (size_t i = 0; i < nodes.size(); ++i)
     for (int a = static_cast<int>(i); a >= 0 && !baked[i]; a = nodes[a].parent)
-      baked[i] = nodes[a].field || nodes[a].decal;  // i lies in the subtree of a baked node
+      baked[i] = isBaked(a);  // i lies in the subtree of a baked node
   // Unused vertices stay: the ray tracer only reads the vertices the indices name.
   std::vector<uint32_t> kept;
   for (size_t t = 0; t < world.triangleCount(); ++t)
@@ -46,7 +64,7 @@ class Tracer {
         rays_(options.rays),
         seed_(options.seed),
         strata_(options.rays),
-        occluders_(occluderGeometry(scene, options.occluders)),
+        occluders_(occluderGeometry(scene, options)),
         sceneDiagonal_(glm::length(scene.worldBounds().size())) {}
 
   PixelResult trace(int x, int y) const {

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <cstring>
 #include <numbers>
+#include <span>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -95,10 +97,53 @@ GroundErrors groundErrors(const AoImage& t, int rays, double occludedAtLeast = 0
 // (TessellatedSphereBiasIsTiny measures 1.3e-4).
 constexpr double kTessellationBias = 2e-4;
 
+TruthOptions occluding(TruthOptions::Occluders occluders, std::vector<std::string> objects = {}) {
+  TruthOptions o;
+  o.occluders = occluders;
+  o.objects = std::move(objects);
+  return o;
+}
+
 TEST(Truth, BakedOccludersAreTheFieldNodes) {
   const Scene& s = spherePlane().scene;
-  EXPECT_EQ(occluderGeometry(s, TruthOptions::Occluders::Baked).triangleCount(), 16128u);
-  EXPECT_EQ(occluderGeometry(s, TruthOptions::Occluders::All).triangleCount(), 16130u);
+  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked)).triangleCount(), 16128u);
+  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::All)).triangleCount(), 16130u);
+  EXPECT_FALSE(bakedOccludersUndeclared(s, occluding(TruthOptions::Occluders::Baked)));
+}
+
+TEST(Truth, NamedObjectsAreTheBakedOccluders) {
+  const Scene& s = spherePlane().scene;
+  // As `aofield bake --object Ground` bakes the ground alone, so the truth it is measured
+  // against holds the ground alone.
+  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground"})).triangleCount(), 2u);
+  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground", "Sphere"})).triangleCount(),
+            16130u);
+  EXPECT_THROW(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Lamp"})), Error);
+}
+
+TEST(Truth, ASceneDeclaringNoFieldIsOccludedByEveryMesh) {
+  // The sphere and plane with their extras taken out: `baked` would select nothing and give
+  // AO 1 everywhere, so every mesh occludes, as with `all`.
+  std::FILE* f = std::fopen(AOFIELD_SOURCE_DIR "/scenes/sphere_plane/sphere_plane.gltf", "rb");
+  ASSERT_NE(f, nullptr);
+  std::string text;
+  for (int ch; (ch = std::fgetc(f)) != EOF;) text.push_back(static_cast<char>(ch));
+  std::fclose(f);
+  const size_t at = text.find("\"extras\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, text.find('}', text.find('}', at) + 1) + 1 - at, "\"plain\": {}");
+  ASSERT_EQ(text.find("aofield\""), std::string::npos);
+  const Scene plain =
+      Scene::loadFromMemory(std::as_bytes(std::span(text.data(), text.size())), "sphere_plane, no extras");
+  const TruthOptions baked = occluding(TruthOptions::Occluders::Baked);
+  EXPECT_TRUE(bakedOccludersUndeclared(plain, baked));
+  EXPECT_EQ(occluderGeometry(plain, baked).triangleCount(), 16130u);
+  TruthOptions o = baked;
+  o.rays = 64;
+  const AoImage t = computeTruth(plain, spherePlane().gbuffer, o);
+  double occluded = 0;
+  for (size_t i : spherePlane().ground) occluded += 1.0 - t.ao[i];
+  EXPECT_GT(occluded / static_cast<double>(spherePlane().ground.size()), 0.01);
 }
 
 TEST(Truth, GroundUnderSphereMatchesClosedForm) {
@@ -125,7 +170,7 @@ TEST(Truth, TessellatedSphereBiasIsTiny) {
   // Exact occlusion of the polyhedron (Lambert's formula per front-facing triangle) against
   // r^2 h / d^3 on every 13th ground pixel.
   const SpherePlaneCase& c = spherePlane();
-  const TriangleMesh sphere = occluderGeometry(c.scene, TruthOptions::Occluders::Baked);
+  const TriangleMesh sphere = occluderGeometry(c.scene, occluding(TruthOptions::Occluders::Baked));
   double minRel = 1, maxRel = -1, sumBias = 0, maxAbs = 0;
   int n = 0;
   for (size_t k = 0; k < c.ground.size(); k += 13, ++n) {

@@ -156,6 +156,41 @@ class ApplyCli(unittest.TestCase):
         self.refuse("apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.d, "-o", out,
                     expect="no manifest.json", output=out)
 
+    def test_truth_of_objects_named_as_the_bake_names_them(self):
+        # The sphere over the ground, no extras: baked with --object, measured against a truth
+        # of the same occluders.  Without --object nothing is declared baked, and every mesh
+        # occludes (said on stderr) rather than none.
+        plain = self.path("plain.gltf")
+        doc = gw.sphere_scene(res=(8, 8, 8), padding=1.5)
+        del doc["nodes"][0]["extras"]
+        gw.write(plain, doc)
+        g = self.path("plain_g.exr")
+        ok(self, "gbuffer", plain, "--camera", "eye=0,4,6;target=0,0.5,0;up=0,1,0;fov=50", "--size", "160x90", "-o", g)
+        named, every, undeclared = self.path("named.exr"), self.path("all.exr"), self.path("undeclared.exr")
+        ok(self, "truth", plain, "--gbuffer", g, "-o", named, "--rays", "64", "--object", "Sphere")
+        ok(self, "truth", plain, "--gbuffer", g, "-o", every, "--rays", "64", "--occluders", "all")
+        r = ok(self, "truth", plain, "--gbuffer", g, "-o", undeclared, "--rays", "64")
+        self.assertIn("every mesh occludes", r.stderr)
+        self.assertEqual(self.stats(undeclared, every)["max"], 0.0)
+        # The sphere alone: the ground under it as shaded as with every mesh (the ground casts
+        # nothing on itself), but the sphere's underside no longer sees the ground.
+        self.assertGreater(self.stats(named, every)["max"], 0.1)
+        ok(self, "bake", plain, "-o", self.path("pf"), "--object", "Sphere", "--cube", "16", "--quiet")
+        ao = self.path("ao.exr")
+        ok(self, "apply", plain, "--gbuffer", g, "--fields", self.path("pf"), "-o", ao)
+        # The field holds the sphere alone: closer to the truth of the sphere than to that of both.
+        self.assertLess(self.stats(ao, named)["mae"], self.stats(ao, every)["mae"])
+        self.assertEqual(self.stats(ao, named)["mae"], self.stats(ao, self.truth_of_extras_scene(g))["mae"])
+        self.refuse("truth", plain, "--gbuffer", g, "-o", self.path("x.exr"), "--object", "Lamp",
+                    expect="no node named 'Lamp'", output=self.path("x.exr"))
+        self.refuse("truth", plain, "--gbuffer", g, "-o", self.path("x.exr"), "--object", "Sphere", "--occluders",
+                    "all", expect="does not go with --occluders all", output=self.path("x.exr"))
+
+    def truth_of_extras_scene(self, g):
+        t = self.path("extras_truth.exr")
+        ok(self, "truth", self.scene(), "--gbuffer", g, "-o", t, "--rays", "64")
+        return t
+
     def test_compare_refuses_other_sizes(self):
         a, b = self.path("a.exr"), self.path("b.exr")
         ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer("160x90"), "--fields", self.fields(), "-o", a)
