@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "apply/engine.h"
 #include "apply/field_eval.h"
@@ -32,7 +32,8 @@ FieldVolume idealSphereField(int res, double padding, Boundary boundary) {
         const glm::dvec3 toCentre = kShapes.centre - c;
         const double d = glm::length(toCentre);
         const double s = std::min(1.0, kShapes.radius / d);
-        f.voxels[f.index(x, y, z)] = glm::vec4(glm::vec3(toCentre / d), static_cast<float>(1 - std::sqrt(1 - s * s)));
+        f.voxels[f.index(x, y, z)] =
+            glm::vec4(glm::vec3(toCentre / d), static_cast<float>(1 - std::sqrt(1 - s * s)));
       }
   bake::applyBoundary(f);
   return f;
@@ -54,7 +55,8 @@ GBuffer groundView() {
   cam.width = 200;
   cam.height = 120;
   cam.yfov = 0.9;
-  cam.cameraToWorld = glm::inverse(glm::lookAt(glm::dvec3(0, 7, 5.5), glm::dvec3(0, 0, 0), glm::dvec3(0, 1, 0)));
+  cam.cameraToWorld =
+      glm::inverse(glm::lookAt(glm::dvec3(0, 7, 5.5), glm::dvec3(0, 0, 0), glm::dvec3(0, 1, 0)));
   return measure::sphereOverPlaneGBuffer(cam, kShapes);
 }
 
@@ -93,10 +95,12 @@ TEST(Analytic, IdealFieldCapErrorWithAndWithoutOffset) {
   const double offsetEverywhere = groundError(set, g, s);
   s.offsetScope = OffsetScope::Self;
   const double offsetSelfOnly = groundError(set, g, s);
-  std::printf("ideal field, cap, fade: ground MAE %.4f without offset, %.4f with a 0.5-voxel offset on all "
-              "pixels, %.4f with it on the field's own pixels only\n", plain, offsetEverywhere, offsetSelfOnly);
+  std::printf(
+      "ideal field, cap, fade: ground MAE %.4f without offset, %.4f with a 0.5-voxel offset on all "
+      "pixels, %.4f with it on the field's own pixels only\n",
+      plain, offsetEverywhere, offsetSelfOnly);
   EXPECT_LT(plain, 0.004);
-  EXPECT_GT(offsetEverywhere, 2 * plain);  // the talk's offset biases other receivers
+  EXPECT_GT(offsetEverywhere, 2 * plain);   // the talk's offset biases other receivers
   EXPECT_DOUBLE_EQ(offsetSelfOnly, plain);  // and the self-only rule removes that bias
 }
 
@@ -108,7 +112,8 @@ TEST(Analytic, IdealFieldFadeBeatsTheMaxRemap) {
   fade.fields.push_back(instanceOf(idealSphereField(16, 2.0, Boundary::Fade)));
   remap.fields.push_back(instanceOf(idealSphereField(16, 2.0, Boundary::Max)));
   const double fadeError = groundError(fade, g, s), maxError = groundError(remap, g, s);
-  std::printf("ideal field, cap: ground MAE %.4f with the shell fade, %.4f with the max remap\n", fadeError, maxError);
+  std::printf("ideal field, cap: ground MAE %.4f with the shell fade, %.4f with the max remap\n",
+              fadeError, maxError);
   EXPECT_LT(fadeError, 0.004);
   EXPECT_GT(maxError, 5 * fadeError);
 }

@@ -13,10 +13,11 @@ enum class OffsetScope { Self, All };
 
 struct ApplySettings {
   OcclusionModel model = OcclusionModel::Cap;
-  double normalOffset = 0.5;               // voxels along the receiver normal
+  double normalOffset = 0.5;                    // voxels along the receiver normal
   OffsetScope offsetScope = OffsetScope::Self;  // Self: only pixels of the field's own object
   FieldFormat format = FieldFormat::Rgba8;
-  bool decalOnSelf = false;  // a decal darkens its own object too (off: the object's own sides stay sharp)
+  bool decalOnSelf =
+      false;  // a decal darkens its own object too (off: the object's own sides stay sharp)
 };
 
 std::optional<OcclusionModel> parseModel(std::string_view s);

@@ -19,7 +19,8 @@ class Engine {
  public:
   virtual ~Engine() = default;
   virtual std::string_view name() const = 0;
-  virtual void prepare(const GBuffer& gbuffer, const FieldSet& fields, const ApplySettings& settings) = 0;
+  virtual void prepare(const GBuffer& gbuffer, const FieldSet& fields,
+                       const ApplySettings& settings) = 0;
   virtual void run(AoImage& out) = 0;
   AoImage run() {
     AoImage out;

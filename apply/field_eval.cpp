@@ -20,9 +20,15 @@ std::optional<FieldFormat> parseFieldFormat(std::string_view s) {
   if (s == "float") return FieldFormat::Float;
   return std::nullopt;
 }
-std::string_view toString(OcclusionModel m) { return m == OcclusionModel::Cone ? "cone" : "cap"; }
-std::string_view toString(OffsetScope s) { return s == OffsetScope::Self ? "self" : "all"; }
-std::string_view toString(FieldFormat f) { return f == FieldFormat::Rgba8 ? "rgba8" : "float"; }
+std::string_view toString(OcclusionModel m) {
+  return m == OcclusionModel::Cone ? "cone" : "cap";
+}
+std::string_view toString(OffsetScope s) {
+  return s == OffsetScope::Self ? "self" : "all";
+}
+std::string_view toString(FieldFormat f) {
+  return f == FieldFormat::Rgba8 ? "rgba8" : "float";
+}
 
 namespace {
 
@@ -48,7 +54,8 @@ ConeSample sampleField(const FieldInstance& f, const glm::dvec3& gIn) {
   glm::dvec4 v(0.0);
   for (int k = 0; k < 8; ++k) {
     const int x = (k & 1) ? i1[0] : i0[0], y = (k & 2) ? i1[1] : i0[1], z = (k & 4) ? i1[2] : i0[2];
-    const double w = ((k & 1) ? t[0] : 1 - t[0]) * ((k & 2) ? t[1] : 1 - t[1]) * ((k & 4) ? t[2] : 1 - t[2]);
+    const double w =
+        ((k & 1) ? t[0] : 1 - t[0]) * ((k & 2) ? t[1] : 1 - t[1]) * ((k & 4) ? t[2] : 1 - t[2]);
     v += w * texel(f, x, y, z);
   }
   ConeSample s;
@@ -67,14 +74,16 @@ double fieldOcclusion(const FieldInstance& f, const glm::dvec3& p, const glm::dv
     // The normal as a displacement in voxel units: k voxels along it, whatever the scale.
     const glm::dvec3 v = (glm::dmat3(f.objectFromWorld) * n) / voxel;
     const double len = glm::length(v);
-    if (len > 0.0 && std::isfinite(len)) g += s.normalOffset * v / len;  // a non-finite normal gets no offset
+    if (len > 0.0 && std::isfinite(len))
+      g += s.normalOffset * v / len;  // a non-finite normal gets no offset
   }
   const ConeSample c = sampleField(f, g);
   const glm::dvec3 axisWorld = glm::dmat3(f.worldFromObject) * c.axis;
   const double len = glm::length(axisWorld);
   // A zero axis (nothing seen, or axes that cancel) has no direction: treat the cone as
   // lying on the horizon, where both models stay finite.
-  const double cosB = (glm::length(c.axis) > 1e-6 && len > 0.0) ? glm::dot(n, axisWorld) / len : 0.0;
+  const double cosB =
+      (glm::length(c.axis) > 1e-6 && len > 0.0) ? glm::dot(n, axisWorld) / len : 0.0;
   return occlusion(s.model, c.A, cosB);
 }
 

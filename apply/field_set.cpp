@@ -13,9 +13,11 @@ int placedNode(const Scene& scene, const ManifestEntry& e, const std::filesystem
   const int node = scene.findNode(e.node);
   const std::string mismatch = dir.string() + " does not match " + scene.displayName() + ": ";
   if (node < 0) throw Error(mismatch + "the scene has no node '" + e.node + "'");
-  if (!scene.nodes()[node].inScene) throw Error(mismatch + "node '" + e.node + "' is not in the default scene");
+  if (!scene.nodes()[node].inScene)
+    throw Error(mismatch + "node '" + e.node + "' is not in the default scene");
   if (!e.geometryHash.empty() && geometryHash(scene.subtreeGeometry(node)) != e.geometryHash)
-    throw Error(mismatch + "node '" + e.node + "' has other geometry than its " + e.kind + " was baked from (rebake)");
+    throw Error(mismatch + "node '" + e.node + "' has other geometry than its " + e.kind +
+                " was baked from (rebake)");
   return node;
 }
 
@@ -26,14 +28,17 @@ std::vector<uint8_t> selfMask(const Scene& scene, int node) {
   return mask;
 }
 
-const std::string& fileOf(const ManifestEntry& e, FieldFormat format, const std::filesystem::path& manifestPath) {
+const std::string& fileOf(const ManifestEntry& e, FieldFormat format,
+                          const std::filesystem::path& manifestPath) {
   auto file = e.files.find(format == FieldFormat::Rgba8 ? "runtime" : "exr");
-  if (file == e.files.end()) throw Error(manifestPath.string() + ": entry '" + e.node + "' lists no " + e.kind + " file");
+  if (file == e.files.end())
+    throw Error(manifestPath.string() + ": entry '" + e.node + "' lists no " + e.kind + " file");
   return file->second;
 }
 
-FieldInstance loadField(const Scene& scene, const ManifestEntry& e, int node, const std::filesystem::path& dir,
-                        FieldFormat format, const std::filesystem::path& manifestPath) {
+FieldInstance loadField(const Scene& scene, const ManifestEntry& e, int node,
+                        const std::filesystem::path& dir, FieldFormat format,
+                        const std::filesystem::path& manifestPath) {
   FieldInstance f;
   f.node = e.node;
   f.nodeIndex = node;
@@ -57,8 +62,9 @@ FieldInstance loadField(const Scene& scene, const ManifestEntry& e, int node, co
   return f;
 }
 
-DecalInstance loadDecal(const Scene& scene, const ManifestEntry& e, int node, const std::filesystem::path& dir,
-                        FieldFormat format, const std::filesystem::path& manifestPath) {
+DecalInstance loadDecal(const Scene& scene, const ManifestEntry& e, int node,
+                        const std::filesystem::path& dir, FieldFormat format,
+                        const std::filesystem::path& manifestPath) {
   DecalInstance d;
   d.node = e.node;
   d.nodeIndex = node;
@@ -96,16 +102,20 @@ Box DecalInstance::worldBounds() const {
 FieldSet loadFieldSet(const Scene& scene, const std::filesystem::path& dir, FieldFormat format) {
   const std::filesystem::path manifestPath = dir / "manifest.json";
   std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) throw Error(dir.string() + ": fields directory does not exist");
+  if (!std::filesystem::is_directory(dir, ec))
+    throw Error(dir.string() + ": fields directory does not exist");
   if (!std::filesystem::exists(manifestPath, ec))
-    throw Error(dir.string() + ": not a fields directory (no manifest.json; run aofield bake first)");
+    throw Error(dir.string() +
+                ": not a fields directory (no manifest.json; run aofield bake first)");
   const Manifest manifest = Manifest::read(manifestPath);
   FieldSet set;
   for (const ManifestEntry& e : manifest.entries) {
     if (e.kind == "field")
-      set.fields.push_back(loadField(scene, e, placedNode(scene, e, dir), dir, format, manifestPath));
+      set.fields.push_back(
+          loadField(scene, e, placedNode(scene, e, dir), dir, format, manifestPath));
     else if (e.kind == "decal")
-      set.decals.push_back(loadDecal(scene, e, placedNode(scene, e, dir), dir, format, manifestPath));
+      set.decals.push_back(
+          loadDecal(scene, e, placedNode(scene, e, dir), dir, format, manifestPath));
   }
   return set;
 }

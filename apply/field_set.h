@@ -23,10 +23,10 @@ struct FieldInstance {
   Box box;  // object space
   glm::ivec3 res{0};
   FieldFormat format = FieldFormat::Rgba8;
-  RuntimeField rgba8;              // when format == Rgba8
-  std::vector<glm::vec4> voxels;   // when format == Float: axis, A (x fastest)
-  std::vector<uint8_t> isSelf;     // per scene node: 1 when the node lies in this field's subtree
-  size_t bytes = 0;                // texture bytes at run time
+  RuntimeField rgba8;             // when format == Rgba8
+  std::vector<glm::vec4> voxels;  // when format == Float: axis, A (x fastest)
+  std::vector<uint8_t> isSelf;    // per scene node: 1 when the node lies in this field's subtree
+  size_t bytes = 0;               // texture bytes at run time
 
   glm::dvec3 voxelSize() const { return box.size() / glm::dvec3(res); }
   // World box corners' bounds, for culling.
@@ -43,11 +43,11 @@ struct DecalInstance {
   glm::dvec3 planeNormal{0, 1, 0};  // world space, unit, pointing to the side the layers are on
   glm::ivec2 res{0};
   FieldFormat format = FieldFormat::Rgba8;
-  RuntimeDecal dxt5;                 // when format == Rgba8: the blocks as stored
-  std::vector<glm::u8vec4> texels;   // when format == Rgba8: the blocks decoded (channels as stored)
-  std::vector<glm::vec4> layers;     // when format == Float: per texel, layer k in component k
-  std::vector<uint8_t> isSelf;       // per scene node: 1 when the node lies in this decal's subtree
-  size_t bytes = 0;                  // texture bytes at run time
+  RuntimeDecal dxt5;                // when format == Rgba8: the blocks as stored
+  std::vector<glm::u8vec4> texels;  // when format == Rgba8: the blocks decoded (channels as stored)
+  std::vector<glm::vec4> layers;    // when format == Float: per texel, layer k in component k
+  std::vector<uint8_t> isSelf;      // per scene node: 1 when the node lies in this decal's subtree
+  size_t bytes = 0;                 // texture bytes at run time
 
   Box worldBounds() const;
 };

@@ -29,13 +29,16 @@ class GlEngine final : public Engine {
     if (ctx.isGles() && !ctx.hasExtension("GL_EXT_float_blend"))
       throw Error("gl engine: the context cannot blend float render targets (GL_EXT_float_blend)");
     for (int fmt = 0; fmt < 2; ++fmt) {
-      programs_[fmt] = gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_field.frag"},
-                                        {std::string("FIELD_FLOAT ") + (fmt ? "1" : "0")});
-      decalPrograms_[fmt] = gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_decal.frag"},
-                                             {std::string("DECAL_FLOAT ") + (fmt ? "1" : "0")});
+      programs_[fmt] =
+          gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_field.frag"},
+                           {std::string("FIELD_FLOAT ") + (fmt ? "1" : "0")});
+      decalPrograms_[fmt] =
+          gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_decal.frag"},
+                           {std::string("DECAL_FLOAT ") + (fmt ? "1" : "0")});
     }
     // DXT5 blocks go to GL as they are stored where the context can sample them.
-    dxt5_ = ctx.hasExtension("GL_EXT_texture_compression_s3tc") || ctx.hasExtension("GL_ANGLE_texture_compression_dxt5");
+    dxt5_ = ctx.hasExtension("GL_EXT_texture_compression_s3tc") ||
+            ctx.hasExtension("GL_ANGLE_texture_compression_dxt5");
   }
   std::string_view name() const override { return "gl"; }
 
@@ -89,11 +92,14 @@ class GlEngine final : public Engine {
         std::vector<uint8_t> packed(static_cast<size_t>(f.res.x) * f.res.y * f.res.z * 4);
         for (int z = 0; z < f.res.z; ++z)
           for (int y = 0; y < f.res.y; ++y)
-            std::copy_n(f.rgba8.texel(0, y, z), f.res.x * 4, packed.data() + ((static_cast<size_t>(z) * f.res.y + y) * f.res.x) * 4);
-        gl_.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, f.res.x, f.res.y, f.res.z, GL_RGBA, GL_UNSIGNED_BYTE, packed.data());
+            std::copy_n(f.rgba8.texel(0, y, z), f.res.x * 4,
+                        packed.data() + ((static_cast<size_t>(z) * f.res.y + y) * f.res.x) * 4);
+        gl_.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, f.res.x, f.res.y, f.res.z, GL_RGBA,
+                          GL_UNSIGNED_BYTE, packed.data());
       } else {
         gl_.TexStorage3D(GL_TEXTURE_3D, 1, GL_RGBA32F, f.res.x, f.res.y, f.res.z);
-        gl_.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, f.res.x, f.res.y, f.res.z, GL_RGBA, GL_FLOAT, f.voxels.data());
+        gl_.TexSubImage3D(GL_TEXTURE_3D, 0, 0, 0, 0, f.res.x, f.res.y, f.res.z, GL_RGBA, GL_FLOAT,
+                          f.voxels.data());
       }
       uploadMask(r.mask, f.isSelf);
       resources_.push_back(std::move(r));
@@ -106,7 +112,8 @@ class GlEngine final : public Engine {
       if (d.format == FieldFormat::Float) {
         gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA32F, d.res.x, d.res.y);
         gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_FLOAT, d.layers.data());
+        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_FLOAT,
+                          d.layers.data());
       } else if (dxt5_) {
         gl_.CompressedTexImage2D(GL_TEXTURE_2D, 0, kCompressedRgbaDxt5, d.res.x, d.res.y, 0,
                                  static_cast<GLsizei>(d.dxt5.blocks.size()), d.dxt5.blocks.data());
@@ -114,17 +121,20 @@ class GlEngine final : public Engine {
       } else {
         gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_RGBA8, d.res.x, d.res.y);
         gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 4);
-        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_UNSIGNED_BYTE, d.texels.data());
+        gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, d.res.x, d.res.y, GL_RGBA, GL_UNSIGNED_BYTE,
+                          d.texels.data());
       }
       uploadMask(r.mask, d.isSelf);
       decalResources_.push_back(std::move(r));
-      appendBox(Box{{0.0, 0.0, -kDecalBelow}, {1.0, 1.0, 1.0}}, d.worldFromDecal, eye, viewProjection, clip);
+      appendBox(Box{{0.0, 0.0, -kDecalBelow}, {1.0, 1.0, 1.0}}, d.worldFromDecal, eye,
+                viewProjection, clip);
     }
     boxes_ = gl::Buffer(gl_);
     vao_ = gl::VertexArray(gl_);
     gl_.BindVertexArray(vao_.id());
     gl_.BindBuffer(GL_ARRAY_BUFFER, boxes_.id());
-    gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(clip.size() * sizeof(glm::vec4)), clip.data(), GL_STATIC_DRAW);
+    gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(clip.size() * sizeof(glm::vec4)),
+                   clip.data(), GL_STATIC_DRAW);
     gl_.EnableVertexAttribArray(0);
     gl_.VertexAttribPointer(0, 4, GL_FLOAT, GL_FALSE, sizeof(glm::vec4), nullptr);
     gl::checkError(gl_, "gl engine prepare");
@@ -151,7 +161,8 @@ class GlEngine final : public Engine {
       const GLuint p = program.id();
       useProgram(p, resources_[k], "field", GL_TEXTURE_3D);
       const glm::mat4 objectFromCamera(f.objectFromWorld * cameraToWorld);
-      gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "objectFromCamera"), 1, GL_FALSE, glm::value_ptr(objectFromCamera));
+      gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "objectFromCamera"), 1, GL_FALSE,
+                           glm::value_ptr(objectFromCamera));
       const glm::vec3 lo(f.box.min), hi(f.box.max), voxel(f.voxelSize());
       gl_.Uniform3f(gl_.GetUniformLocation(p, "boxMin"), lo.x, lo.y, lo.z);
       gl_.Uniform3f(gl_.GetUniformLocation(p, "boxMax"), hi.x, hi.y, hi.z);
@@ -161,11 +172,16 @@ class GlEngine final : public Engine {
       for (int c = 0; c < 3; ++c)
         for (int r = 0; r < 3; ++r) toVoxel[c][r] /= f.voxelSize()[r];
       const glm::mat3 normalToVoxel(toVoxel), axisToWorld(glm::dmat3(f.worldFromObject));
-      gl_.UniformMatrix3fv(gl_.GetUniformLocation(p, "normalToVoxel"), 1, GL_FALSE, glm::value_ptr(normalToVoxel));
-      gl_.UniformMatrix3fv(gl_.GetUniformLocation(p, "axisToWorld"), 1, GL_FALSE, glm::value_ptr(axisToWorld));
-      gl_.Uniform1f(gl_.GetUniformLocation(p, "normalOffset"), static_cast<float>(settings_.normalOffset));
-      gl_.Uniform1i(gl_.GetUniformLocation(p, "offsetAll"), settings_.offsetScope == OffsetScope::All ? 1 : 0);
-      gl_.Uniform1i(gl_.GetUniformLocation(p, "model"), settings_.model == OcclusionModel::Cone ? 0 : 1);
+      gl_.UniformMatrix3fv(gl_.GetUniformLocation(p, "normalToVoxel"), 1, GL_FALSE,
+                           glm::value_ptr(normalToVoxel));
+      gl_.UniformMatrix3fv(gl_.GetUniformLocation(p, "axisToWorld"), 1, GL_FALSE,
+                           glm::value_ptr(axisToWorld));
+      gl_.Uniform1f(gl_.GetUniformLocation(p, "normalOffset"),
+                    static_cast<float>(settings_.normalOffset));
+      gl_.Uniform1i(gl_.GetUniformLocation(p, "offsetAll"),
+                    settings_.offsetScope == OffsetScope::All ? 1 : 0);
+      gl_.Uniform1i(gl_.GetUniformLocation(p, "model"),
+                    settings_.model == OcclusionModel::Cone ? 0 : 1);
       // A mirroring transform turns the box inside out: cull the other side.
       gl_.CullFace(glm::determinant(glm::dmat3(f.worldFromObject)) < 0 ? GL_BACK : GL_FRONT);
       gl_.DrawArrays(GL_TRIANGLES, static_cast<GLint>(36 * k), 36);
@@ -175,7 +191,8 @@ class GlEngine final : public Engine {
       const GLuint p = decalPrograms_[d.format == FieldFormat::Float ? 1 : 0].id();
       useProgram(p, decalResources_[k], "decal", GL_TEXTURE_2D);
       const glm::mat4 decalFromCamera(d.decalFromWorld * cameraToWorld);
-      gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "decalFromCamera"), 1, GL_FALSE, glm::value_ptr(decalFromCamera));
+      gl_.UniformMatrix4fv(gl_.GetUniformLocation(p, "decalFromCamera"), 1, GL_FALSE,
+                           glm::value_ptr(decalFromCamera));
       gl_.Uniform2i(gl_.GetUniformLocation(p, "res"), d.res.x, d.res.y);
       const glm::vec3 normal(d.planeNormal);
       gl_.Uniform3f(gl_.GetUniformLocation(p, "planeNormal"), normal.x, normal.y, normal.z);
@@ -218,7 +235,8 @@ class GlEngine final : public Engine {
 
   // The program with what every deferred pass reads: the G-buffer, the self mask, the
   // object's texture (unit 3), the image geometry.
-  void useProgram(GLuint p, const FieldResources& r, const char* textureName, GLenum textureTarget) {
+  void useProgram(GLuint p, const FieldResources& r, const char* textureName,
+                  GLenum textureTarget) {
     const GBuffer& g = *gbuffer_;
     gl_.UseProgram(p);
     bindTexture(p, "normalDepth", 0, GL_TEXTURE_2D, normalDepth_.id());
@@ -226,8 +244,10 @@ class GlEngine final : public Engine {
     bindTexture(p, "selfMask", 2, GL_TEXTURE_2D, r.mask.id());
     bindTexture(p, textureName, 3, textureTarget, r.volume.id());
     gl_.Uniform1i(gl_.GetUniformLocation(p, "selfMaskWidth"), kMaskWidth);
-    gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(g.width()), static_cast<float>(g.height()));
-    gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"), static_cast<float>(std::tan(0.5 * g.camera.yfov)));
+    gl_.Uniform2f(gl_.GetUniformLocation(p, "imageSize"), static_cast<float>(g.width()),
+                  static_cast<float>(g.height()));
+    gl_.Uniform1f(gl_.GetUniformLocation(p, "tanHalfFov"),
+                  static_cast<float>(std::tan(0.5 * g.camera.yfov)));
   }
 
   void uploadMask(const gl::Texture& texture, const std::vector<uint8_t>& isSelf) {
@@ -237,13 +257,15 @@ class GlEngine final : public Engine {
     gl_.BindTexture(GL_TEXTURE_2D, texture.id());
     gl_.TexStorage2D(GL_TEXTURE_2D, 1, GL_R8UI, kMaskWidth, maskH);
     gl_.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kMaskWidth, maskH, GL_RED_INTEGER, GL_UNSIGNED_BYTE, mask.data());
+    gl_.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, kMaskWidth, maskH, GL_RED_INTEGER, GL_UNSIGNED_BYTE,
+                      mask.data());
   }
 
   // The box's 12 triangles, counter-clockwise seen from outside, in clip space.
   static void appendBox(const Box& box, const glm::dmat4& worldFromBox, const glm::dvec3& eye,
                         const glm::dmat4& viewProjection, std::vector<glm::vec4>& out) {
-    static const int kFaces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+    static const int kFaces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                                     {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
     glm::dvec4 corner[8];
     for (int i = 0; i < 8; ++i) {
       const glm::dvec3 c{(i & 1) ? box.max.x : box.min.x, (i & 2) ? box.max.y : box.min.y,
@@ -272,6 +294,8 @@ class GlEngine final : public Engine {
 
 }  // namespace
 
-std::unique_ptr<Engine> makeGlEngine(gl::Context& ctx) { return std::make_unique<GlEngine>(ctx); }
+std::unique_ptr<Engine> makeGlEngine(gl::Context& ctx) {
+  return std::make_unique<GlEngine>(ctx);
+}
 
 }  // namespace aof::apply

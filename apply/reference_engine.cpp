@@ -1,7 +1,7 @@
 #include <cmath>
 
-#include "apply/engine.h"
 #include "apply/decal_eval.h"
+#include "apply/engine.h"
 #include "apply/field_eval.h"
 
 namespace aof::apply {
@@ -62,6 +62,8 @@ class ReferenceEngine final : public Engine {
 
 }  // namespace
 
-std::unique_ptr<Engine> makeReferenceEngine() { return std::make_unique<ReferenceEngine>(); }
+std::unique_ptr<Engine> makeReferenceEngine() {
+  return std::make_unique<ReferenceEngine>();
+}
 
 }  // namespace aof::apply

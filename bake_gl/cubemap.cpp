@@ -8,9 +8,11 @@ const std::array<CubeFace, 6>& cubeFaces() {
   // forward, right = forward x up, up.
   static const std::array<CubeFace, 6> faces = [] {
     const glm::dvec3 px(1, 0, 0), py(0, 1, 0), pz(0, 0, 1);
-    std::array<std::pair<glm::dvec3, glm::dvec3>, 6> fu = {{{px, py}, {-px, py}, {py, -pz}, {-py, pz}, {pz, py}, {-pz, py}}};
+    std::array<std::pair<glm::dvec3, glm::dvec3>, 6> fu = {
+        {{px, py}, {-px, py}, {py, -pz}, {-py, pz}, {pz, py}, {-pz, py}}};
     std::array<CubeFace, 6> out;
-    for (int f = 0; f < 6; ++f) out[f] = {fu[f].first, glm::cross(fu[f].first, fu[f].second), fu[f].second};
+    for (int f = 0; f < 6; ++f)
+      out[f] = {fu[f].first, glm::cross(fu[f].first, fu[f].second), fu[f].second};
     return out;
   }();
   return faces;
@@ -28,14 +30,16 @@ CubemapTable::CubemapTable(int n) : n_(n) {
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
       const double x0 = -1 + i * step, y0 = -1 + j * step;
-      solidAngle_[static_cast<size_t>(j) * n + i] = faceRegionSolidAngle(x0, y0, x0 + step, y0 + step);
+      solidAngle_[static_cast<size_t>(j) * n + i] =
+          faceRegionSolidAngle(x0, y0, x0 + step, y0 + step);
     }
   for (int f = 0; f < 6; ++f) {
     const CubeFace& face = cubeFaces()[f];
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
         const double u = -1 + (i + 0.5) * step, v = -1 + (j + 0.5) * step;
-        directions_[(static_cast<size_t>(f) * n + j) * n + i] = glm::normalize(face.forward + u * face.right + v * face.up);
+        directions_[(static_cast<size_t>(f) * n + j) * n + i] =
+            glm::normalize(face.forward + u * face.right + v * face.up);
       }
   }
 }

@@ -34,7 +34,8 @@ TEST(Cubemap, TexelSolidAngleMatchesDifferentialForm) {
 
 TEST(Cubemap, DirectionsCoverEachFace) {
   CubemapTable t(4);
-  for (int f = 0; f < 6; ++f) EXPECT_GT(glm::dot(t.direction(f, 1, 2), cubeFaces()[f].forward), 0.5);
+  for (int f = 0; f < 6; ++f)
+    EXPECT_GT(glm::dot(t.direction(f, 1, 2), cubeFaces()[f].forward), 0.5);
   // Column grows along `right`, GL row along `up`.
   EXPECT_GT(glm::dot(t.direction(4, 3, 0) - t.direction(4, 0, 0), cubeFaces()[4].right), 0.0);
   EXPECT_GT(glm::dot(t.direction(4, 0, 3) - t.direction(4, 0, 0), cubeFaces()[4].up), 0.0);

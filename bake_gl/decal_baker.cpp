@@ -25,7 +25,8 @@ DecalBakeResult bakeDecal(gl::Context& ctx, const DecalBakeRequest& r) {
   const DecalPlan& p = *r.plan;
   DecalBakeResult out;
   // At most 2048 height-map texels per axis (64 MiB of RGBA32F): large decals oversample less.
-  out.heightFieldRes = glm::max(p.res, glm::min(p.res * std::max(1, r.oversample), glm::ivec2(2048)));
+  out.heightFieldRes =
+      glm::max(p.res, glm::min(p.res * std::max(1, r.oversample), glm::ivec2(2048)));
   const HeightField h = renderHeightField(ctx, p.worldGeometry, p.worldFrame, out.heightFieldRes);
   DecalLayers layers =
       r.method == DecalMethod::Raycast

@@ -30,7 +30,8 @@ size_t fixInteriorVoxels(FieldVolume& f, const std::vector<uint8_t>& interior) {
             for (int dy = -1; dy <= 1; ++dy)
               for (int dx = -1; dx <= 1; ++dx) {
                 const int nx = x + dx, ny = y + dy, nz = z + dz;
-                if (nx < 0 || ny < 0 || nz < 0 || nx >= f.res.x || ny >= f.res.y || nz >= f.res.z) continue;
+                if (nx < 0 || ny < 0 || nz < 0 || nx >= f.res.x || ny >= f.res.y || nz >= f.res.z)
+                  continue;
                 const size_t j = f.index(nx, ny, nz);
                 if (!known[j]) continue;
                 const glm::vec4& v = f.voxels[j];

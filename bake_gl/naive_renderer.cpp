@@ -21,23 +21,27 @@ class NaiveRenderer final : public ConeRenderer {
   NaiveRenderer(gl::Context& ctx, const TriangleMesh& object, int cube)
       : ctx_(ctx), gl_(ctx.api()), n_(cube), table_(cube), bounds_(object.bounds()) {
     origin_ = bounds_.center();
-    program_ = gl::buildProgram(ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
+    program_ =
+        gl::buildProgram(ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
     uViewProjection_ = gl_.GetUniformLocation(program_.id(), "faceViewProjection");
     uEye_ = gl_.GetUniformLocation(program_.id(), "eye");
 
     // Positions relative to the bounds' centre keep float precision at any world scale.
     std::vector<glm::vec3> local(object.positions.size());
-    for (size_t i = 0; i < local.size(); ++i) local[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
+    for (size_t i = 0; i < local.size(); ++i)
+      local[i] = glm::vec3(glm::dvec3(object.positions[i]) - origin_);
     vao_ = gl::VertexArray(gl_);
     vertices_ = gl::Buffer(gl_);
     indices_ = gl::Buffer(gl_);
     gl_.BindVertexArray(vao_.id());
     gl_.BindBuffer(GL_ARRAY_BUFFER, vertices_.id());
-    gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(local.size() * sizeof(glm::vec3)), local.data(), GL_STATIC_DRAW);
+    gl_.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(local.size() * sizeof(glm::vec3)),
+                   local.data(), GL_STATIC_DRAW);
     gl_.EnableVertexAttribArray(0);
     gl_.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(glm::vec3), nullptr);
     gl_.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, indices_.id());
-    gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(object.indices.size() * sizeof(uint32_t)),
+    gl_.BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                   static_cast<GLsizeiptr>(object.indices.size() * sizeof(uint32_t)),
                    object.indices.data(), GL_STATIC_DRAW);
     indexCount_ = static_cast<GLsizei>(object.indices.size());
 
@@ -69,16 +73,19 @@ class NaiveRenderer final : public ConeRenderer {
     for (size_t v = 0; v < centres.size(); ++v) {
       const glm::dvec3 eye = centres[v] - origin_;
       const DepthRange range = depthRangeFor(bounds_, centres[v]);
-      const glm::mat4 projection = glm::perspective(static_cast<float>(std::numbers::pi / 2), 1.0f,
-                                                    static_cast<float>(range.nearPlane), static_cast<float>(range.farPlane));
-      gl_.Uniform3f(uEye_, static_cast<float>(eye.x), static_cast<float>(eye.y), static_cast<float>(eye.z));
+      const glm::mat4 projection =
+          glm::perspective(static_cast<float>(std::numbers::pi / 2), 1.0f,
+                           static_cast<float>(range.nearPlane), static_cast<float>(range.farPlane));
+      gl_.Uniform3f(uEye_, static_cast<float>(eye.x), static_cast<float>(eye.y),
+                    static_cast<float>(eye.z));
       gl_.Viewport(0, 0, 6 * n_, n_);
       gl_.ClearColor(0, 0, 0, 0);
       gl_.ClearDepthf(1.0f);
       gl_.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
       for (int f = 0; f < 6; ++f) {
         const CubeFace& face = cubeFaces()[f];
-        const glm::mat4 view = glm::lookAt(glm::vec3(0), glm::vec3(face.forward), glm::vec3(face.up));
+        const glm::mat4 view =
+            glm::lookAt(glm::vec3(0), glm::vec3(face.forward), glm::vec3(face.up));
         const glm::mat4 vp = projection * view;
         gl_.Viewport(f * n_, 0, n_, n_);
         gl_.UniformMatrix4fv(uViewProjection_, 1, GL_FALSE, glm::value_ptr(vp));
@@ -125,7 +132,8 @@ class NaiveRenderer final : public ConeRenderer {
 
 }  // namespace
 
-std::unique_ptr<ConeRenderer> makeNaiveRenderer(gl::Context& ctx, const TriangleMesh& object, int cube) {
+std::unique_ptr<ConeRenderer> makeNaiveRenderer(gl::Context& ctx, const TriangleMesh& object,
+                                                int cube) {
   return std::make_unique<NaiveRenderer>(ctx, object, cube);
 }
 

@@ -4,12 +4,13 @@
 
 #include <memory>
 
-#include "base/triangle_mesh.h"
 #include "bake_gl/cone_renderer.h"
+#include "base/triangle_mesh.h"
 #include "gl/context.h"
 
 namespace aof::bake {
 
-std::unique_ptr<ConeRenderer> makeNaiveRenderer(gl::Context& ctx, const TriangleMesh& object, int cube);
+std::unique_ptr<ConeRenderer> makeNaiveRenderer(gl::Context& ctx, const TriangleMesh& object,
+                                                int cube);
 
 }  // namespace aof::bake

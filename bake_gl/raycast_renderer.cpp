@@ -10,7 +10,11 @@ namespace {
 class RaycastRenderer final : public ConeRenderer {
  public:
   RaycastRenderer(const TriangleMesh& object, int cube)
-      : n_(cube), table_(cube), bounds_(object.bounds()), origin_(bounds_.center()), scene_(relative(object, origin_)) {
+      : n_(cube),
+        table_(cube),
+        bounds_(object.bounds()),
+        origin_(bounds_.center()),
+        scene_(relative(object, origin_)) {
     localBounds_ = {bounds_.min - origin_, bounds_.max - origin_};
   }
 

@@ -5,8 +5,8 @@
 
 #include <memory>
 
-#include "base/triangle_mesh.h"
 #include "bake_gl/cone_renderer.h"
+#include "base/triangle_mesh.h"
 
 namespace aof::bake {
 

@@ -24,7 +24,8 @@ SphereErrors sphereErrors(gl::Backend backend, int cube) {
   auto renderer = makeNaiveRenderer(*ctx, sphere, cube);
   std::vector<glm::dvec3> eyes;
   for (double d : {1.3, 1.7, 2.5, 4.0, 7.0})
-    for (const glm::dvec3& dir : {glm::dvec3(1, 0, 0), glm::dvec3(0.3, 0.8, -0.52), glm::dvec3(-0.6, -0.2, 0.77)})
+    for (const glm::dvec3& dir :
+         {glm::dvec3(1, 0, 0), glm::dvec3(0.3, 0.8, -0.52), glm::dvec3(-0.6, -0.2, 0.77)})
       eyes.push_back(d * glm::normalize(dir));
   std::vector<ConeSums> sums(eyes.size());
   renderer->render(eyes, sums);
@@ -37,7 +38,8 @@ SphereErrors sphereErrors(gl::Backend backend, int cube) {
     e.maxAError = std::max(e.maxAError, err);
     e.meanAError += err / eyes.size();
     const double cosAngle = glm::dot(glm::dvec3(c.axis), -eyes[i] / d);
-    e.maxAngleDeg = std::max(e.maxAngleDeg, std::acos(std::min(1.0, cosAngle)) * 180 / std::numbers::pi);
+    e.maxAngleDeg =
+        std::max(e.maxAngleDeg, std::acos(std::min(1.0, cosAngle)) * 180 / std::numbers::pi);
     EXPECT_FALSE(isInterior(sums[i]));
   }
   return e;
@@ -81,7 +83,8 @@ TEST(SphereBake, EglAndOSMesaAgreeWithin1Over255) {
     texels[k++] = toRuntime(bakeField(pool, req).field).texels;
   }
   ASSERT_EQ(texels[0].size(), texels[1].size());
-  for (size_t i = 0; i < texels[0].size(); ++i) EXPECT_LE(std::abs(texels[0][i] - texels[1][i]), 1) << i;
+  for (size_t i = 0; i < texels[0].size(); ++i)
+    EXPECT_LE(std::abs(texels[0][i] - texels[1][i]), 1) << i;
 }
 
 TEST(SphereBake, ClosedBoxInteriorFixedAndShellZero) {

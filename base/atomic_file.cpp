@@ -15,7 +15,8 @@ namespace {
 
 std::filesystem::path temporaryName(const std::filesystem::path& target) {
   std::random_device rd;
-  const unsigned long tag = (static_cast<unsigned long>(rd()) << 16) ^ static_cast<unsigned long>(::getpid());
+  const unsigned long tag =
+      (static_cast<unsigned long>(rd()) << 16) ^ static_cast<unsigned long>(::getpid());
   return target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(tag));
 }
 
@@ -52,7 +53,8 @@ void AtomicFile::write(std::span<const std::byte> bytes) {
     }
     done += static_cast<size_t>(n);
   }
-  if (::close(fd) != 0) throw Error(target_.string() + ": write failed (" + std::strerror(errno) + ")");
+  if (::close(fd) != 0)
+    throw Error(target_.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
 void AtomicFile::commit() {

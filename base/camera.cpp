@@ -73,11 +73,15 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
     while (std::getline(ss, item, ';')) {
       if (item.empty()) continue;
       const size_t eq = item.find('=');
-      if (eq == std::string::npos) throw Error("--camera '" + spec + "': '" + item + "' is not key=value");
+      if (eq == std::string::npos)
+        throw Error("--camera '" + spec + "': '" + item + "' is not key=value");
       const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
-      if (key == "eye") eye = parseVec3(value, spec);
-      else if (key == "target") target = parseVec3(value, spec);
-      else if (key == "up") up = parseVec3(value, spec);
+      if (key == "eye")
+        eye = parseVec3(value, spec);
+      else if (key == "target")
+        target = parseVec3(value, spec);
+      else if (key == "up")
+        up = parseVec3(value, spec);
       else if (key == "fov") {
         try {
           fov = std::stod(value);
@@ -85,13 +89,17 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
           throw Error("--camera '" + spec + "': fov '" + value + "' is not a number");
         }
       } else {
-        throw Error("--camera '" + spec + "': unknown key '" + key + "' (expected eye, target, up, fov)");
+        throw Error("--camera '" + spec + "': unknown key '" + key +
+                    "' (expected eye, target, up, fov)");
       }
     }
-    if (!eye || !target || !fov) throw Error("--camera '" + spec + "': needs eye=, target= and fov=");
-    if (!(*fov > 0.0 && *fov < 179.0)) throw Error("--camera '" + spec + "': fov must be in (0, 179) degrees");
+    if (!eye || !target || !fov)
+      throw Error("--camera '" + spec + "': needs eye=, target= and fov=");
+    if (!(*fov > 0.0 && *fov < 179.0))
+      throw Error("--camera '" + spec + "': fov must be in (0, 179) degrees");
     const glm::dvec3 forward = *target - *eye;
-    if (glm::length(forward) <= 0.0) throw Error("--camera '" + spec + "': eye and target coincide");
+    if (glm::length(forward) <= 0.0)
+      throw Error("--camera '" + spec + "': eye and target coincide");
     if (glm::length(glm::cross(glm::normalize(forward), glm::normalize(*up))) < 1e-9)
       throw Error("--camera '" + spec + "': up is parallel to the view direction");
     cam.cameraToWorld = glm::inverse(glm::lookAt(*eye, *target, *up));
@@ -109,7 +117,8 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
   }
   if (index < 0) throw Error(scene.displayName() + ": no camera named '" + spec + "'");
   const CameraDef& def = scene.cameras()[index];
-  if (def.node < 0) throw Error(scene.displayName() + ": camera " + spec + " is not placed by any scene node");
+  if (def.node < 0)
+    throw Error(scene.displayName() + ": camera " + spec + " is not placed by any scene node");
   cam.cameraToWorld = orthonormalised(scene.nodes()[def.node].world);
   cam.yfov = def.yfov;
   return cam;

@@ -12,9 +12,12 @@ namespace aof {
 
 std::string_view toString(Boundary b) {
   switch (b) {
-    case Boundary::Fade: return "fade";
-    case Boundary::Max: return "max";
-    case Boundary::None: return "none";
+    case Boundary::Fade:
+      return "fade";
+    case Boundary::Max:
+      return "max";
+    case Boundary::None:
+      return "none";
   }
   return "fade";
 }
@@ -26,7 +29,9 @@ std::optional<Boundary> parseBoundary(std::string_view s) {
   return std::nullopt;
 }
 
-uint32_t runtimeRowPitch(int resX) { return (static_cast<uint32_t>(resX) * 4 + 15) / 16 * 16; }
+uint32_t runtimeRowPitch(int resX) {
+  return (static_cast<uint32_t>(resX) * 4 + 15) / 16 * 16;
+}
 
 RuntimeField toRuntime(const FieldVolume& f) {
   RuntimeField r;
@@ -72,12 +77,15 @@ std::vector<std::byte> encodeRuntimeField(const RuntimeField& f) {
 }
 
 RuntimeField decodeRuntimeField(std::span<const std::byte> in, const std::string& name) {
-  auto bad = [&](const std::string& what) { return Error(name + ": not a valid .aofield file: " + what); };
+  auto bad = [&](const std::string& what) {
+    return Error(name + ": not a valid .aofield file: " + what);
+  };
   if (in.size() < RuntimeFieldHeader::kHeaderBytes) throw bad("shorter than its header");
   if (std::memcmp(in.data(), RuntimeFieldHeader::kMagic, 8) != 0) throw bad("bad magic");
   if (getLE<uint32_t>(in, 8) != static_cast<uint32_t>(kFieldFormatVersion))
     throw bad("format version " + std::to_string(getLE<uint32_t>(in, 8)) + " is not supported");
-  if (getLE<uint32_t>(in, 12) != RuntimeFieldHeader::kHeaderBytes) throw bad("unexpected header size");
+  if (getLE<uint32_t>(in, 12) != RuntimeFieldHeader::kHeaderBytes)
+    throw bad("unexpected header size");
   RuntimeField f;
   RuntimeFieldHeader& h = f.header;
   h.res = {static_cast<int>(getLE<uint32_t>(in, 16)), static_cast<int>(getLE<uint32_t>(in, 20)),
@@ -86,7 +94,8 @@ RuntimeField decodeRuntimeField(std::span<const std::byte> in, const std::string
     if (h.res[c] < 1 || h.res[c] > kMaxFieldRes) throw bad("resolution out of range");
   h.rowPitch = getLE<uint32_t>(in, 28);
   h.slicePitch = getLE<uint32_t>(in, 32);
-  if (h.rowPitch != runtimeRowPitch(h.res.x) || h.slicePitch != h.rowPitch * static_cast<uint32_t>(h.res.y))
+  if (h.rowPitch != runtimeRowPitch(h.res.x) ||
+      h.slicePitch != h.rowPitch * static_cast<uint32_t>(h.res.y))
     throw bad("inconsistent row or slice pitch");
   h.cube = getLE<uint32_t>(in, 36);
   const uint32_t b = getLE<uint32_t>(in, 40);
@@ -99,8 +108,10 @@ RuntimeField decodeRuntimeField(std::span<const std::byte> in, const std::string
       throw bad("the box is empty or not finite");
   }
   const uint64_t bytes = getLE<uint64_t>(in, 72);
-  if (bytes != static_cast<uint64_t>(h.slicePitch) * h.res.z) throw bad("payload size does not match the resolution");
-  if (in.size() != RuntimeFieldHeader::kHeaderBytes + bytes) throw bad("file size does not match its header");
+  if (bytes != static_cast<uint64_t>(h.slicePitch) * h.res.z)
+    throw bad("payload size does not match the resolution");
+  if (in.size() != RuntimeFieldHeader::kHeaderBytes + bytes)
+    throw bad("file size does not match its header");
   f.texels.resize(bytes);
   std::memcpy(f.texels.data(), in.data() + RuntimeFieldHeader::kHeaderBytes, bytes);
   return f;

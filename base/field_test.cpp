@@ -18,7 +18,8 @@ FieldVolume sampleField() {
   f.method = "naive";
   f.voxels.resize(f.voxelCount());
   for (size_t i = 0; i < f.voxels.size(); ++i)
-    f.voxels[i] = glm::vec4(glm::normalize(glm::vec3(1.0f + i, -2.0f, 0.5f * i)), static_cast<float>(i) / f.voxels.size());
+    f.voxels[i] = glm::vec4(glm::normalize(glm::vec3(1.0f + i, -2.0f, 0.5f * i)),
+                            static_cast<float>(i) / f.voxels.size());
   return f;
 }
 

@@ -46,7 +46,8 @@ Imf::Slice floatSlice(float* data, int width, const Imath::Box2i& dw) {
   return Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width);
 }
 
-void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::FrameBuffer& fb, int height) {
+void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::FrameBuffer& fb,
+                int height) {
   AtomicFile out(path);
   try {
     Imf::OutputFile file(out.temporaryPath().c_str(), header, 1);
@@ -64,12 +65,30 @@ namespace {
 
 // The byte size of the OpenEXR attribute types with a fixed size, or -1.
 int fixedAttributeSize(const std::string& type) {
-  static const std::pair<const char*, int> kSizes[] = {
-      {"box2i", 16},       {"box2f", 16},   {"compression", 1}, {"chromaticities", 32}, {"deepImageState", 1},
-      {"double", 8},       {"envmap", 1},   {"float", 4},       {"int", 4},             {"keycode", 28},
-      {"lineOrder", 1},    {"m33f", 36},    {"m33d", 72},       {"m44f", 64},           {"m44d", 128},
-      {"rational", 8},     {"tiledesc", 9}, {"timecode", 8},    {"v2i", 8},             {"v2f", 8},
-      {"v2d", 16},         {"v3i", 12},     {"v3f", 12},        {"v3d", 24}};
+  static const std::pair<const char*, int> kSizes[] = {{"box2i", 16},
+                                                       {"box2f", 16},
+                                                       {"compression", 1},
+                                                       {"chromaticities", 32},
+                                                       {"deepImageState", 1},
+                                                       {"double", 8},
+                                                       {"envmap", 1},
+                                                       {"float", 4},
+                                                       {"int", 4},
+                                                       {"keycode", 28},
+                                                       {"lineOrder", 1},
+                                                       {"m33f", 36},
+                                                       {"m33d", 72},
+                                                       {"m44f", 64},
+                                                       {"m44d", 128},
+                                                       {"rational", 8},
+                                                       {"tiledesc", 9},
+                                                       {"timecode", 8},
+                                                       {"v2i", 8},
+                                                       {"v2f", 8},
+                                                       {"v2d", 16},
+                                                       {"v3i", 12},
+                                                       {"v3f", 12},
+                                                       {"v3d", 24}};
   for (const auto& [name, bytes] : kSizes)
     if (type == name) return bytes;
   return -1;
@@ -78,7 +97,9 @@ int fixedAttributeSize(const std::string& type) {
 }  // namespace
 
 void checkExrHeader(const std::filesystem::path& path) {
-  auto bad = [&](const std::string& what) { return Error(path.string() + ": not a valid EXR file: " + what); };
+  auto bad = [&](const std::string& what) {
+    return Error(path.string() + ": not a valid EXR file: " + what);
+  };
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path.string() + ": cannot open file (" + std::strerror(errno) + ")");
   std::error_code ec;
@@ -86,7 +107,8 @@ void checkExrHeader(const std::filesystem::path& path) {
   if (ec) throw Error(path.string() + ": cannot read its size");
   unsigned char head[8];
   if (!in.read(reinterpret_cast<char*>(head), 8)) throw bad("shorter than its header");
-  if (head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01) throw bad("bad magic number");
+  if (head[0] != 0x76 || head[1] != 0x2f || head[2] != 0x31 || head[3] != 0x01)
+    throw bad("bad magic number");
   const bool multipart = (head[5] & 0x10) != 0;  // version flags: bit 12 = multi-part
   uint64_t pos = 8;
   auto readString = [&](std::string& s) {  // NUL-terminated, at most 255 characters
@@ -109,15 +131,17 @@ void checkExrHeader(const std::filesystem::path& path) {
       unsigned char sz[4];
       if (!in.read(reinterpret_cast<char*>(sz), 4)) throw bad("the header is truncated");
       pos += 4;
-      const int32_t size = static_cast<int32_t>(sz[0] | sz[1] << 8 | sz[2] << 16 | uint32_t{sz[3]} << 24);
+      const int32_t size =
+          static_cast<int32_t>(sz[0] | sz[1] << 8 | sz[2] << 16 | uint32_t{sz[3]} << 24);
       if (size < 0 || static_cast<uint64_t>(size) > fileSize - pos)
-        throw bad("attribute '" + name + "' claims " + std::to_string(size) + " bytes, more than the file holds");
+        throw bad("attribute '" + name + "' claims " + std::to_string(size) +
+                  " bytes, more than the file holds");
       // OpenEXR 3.1 reads a known fixed-size type's bytes whatever the size field says, so a
       // wrong size would desynchronise its parse from this one (and let a garbage "size" past
       // this check: a fuzzer found a 1.6 GB allocation that way).
       if (const int fixed = fixedAttributeSize(type); fixed >= 0 && size != fixed)
-        throw bad("attribute '" + name + "' of type " + type + " has " + std::to_string(size) + " bytes, not " +
-                  std::to_string(fixed));
+        throw bad("attribute '" + name + "' of type " + type + " has " + std::to_string(size) +
+                  " bytes, not " + std::to_string(fixed));
       if (name == "dataWindow") {
         if (type != "box2i" || size != 16) throw bad("the data window is not a box2i");
         int32_t v[4];
@@ -125,8 +149,8 @@ void checkExrHeader(const std::filesystem::path& path) {
         const int64_t w = int64_t{v[2]} - v[0] + 1, h = int64_t{v[3]} - v[1] + 1;
         if (w < 1 || h < 1) throw bad("the data window is empty");
         if (w * h > kMaxExrPixels)
-          throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) + ", larger than " +
-                    std::to_string(kMaxExrPixels) + " pixels");
+          throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) +
+                    ", larger than " + std::to_string(kMaxExrPixels) + " pixels");
       } else {
         in.seekg(size, std::ios::cur);
       }
@@ -168,7 +192,8 @@ void GBuffer::write(const std::filesystem::path& path) const {
   fb.insert("N.X", floatSlice(n[0].data(), w, dw));
   fb.insert("N.Y", floatSlice(n[1].data(), w, dw));
   fb.insert("N.Z", floatSlice(n[2].data(), w, dw));
-  fb.insert("objectId", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(id.data()), 4, 4 * static_cast<size_t>(w)));
+  fb.insert("objectId", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(id.data()), 4,
+                                   4 * static_cast<size_t>(w)));
   writeImage(path, header, fb, h);
 }
 
@@ -177,9 +202,11 @@ GBuffer GBuffer::read(const std::filesystem::path& path) {
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& h = file.header();
-    for (const char* a : {"aofield.gbufferVersion", "aofield.cameraToWorld", "aofield.yfov", "aofield.size"})
+    for (const char* a :
+         {"aofield.gbufferVersion", "aofield.cameraToWorld", "aofield.yfov", "aofield.size"})
       if (h.find(a) == h.end())
-        throw Error(path.string() + ": not an aofield G-buffer (its header has no " + std::string(a) + ")");
+        throw Error(path.string() + ": not an aofield G-buffer (its header has no " +
+                    std::string(a) + ")");
     if (h.typedAttribute<Imf::IntAttribute>("aofield.gbufferVersion").value() != kGBufferVersion)
       throw Error(path.string() + ": unsupported G-buffer version");
     const Imath::Box2i dw = h.dataWindow();
@@ -189,14 +216,18 @@ GBuffer GBuffer::read(const std::filesystem::path& path) {
       throw Error(path.string() + ": the image is " + std::to_string(w) + "x" + std::to_string(ht) +
                   " but its header says " + std::to_string(size.x) + "x" + std::to_string(size.y));
     for (const char* c : {"Z", "N.X", "N.Y", "N.Z", "objectId"})
-      if (!h.channels().findChannel(c)) throw Error(path.string() + ": G-buffer has no channel " + std::string(c));
+      if (!h.channels().findChannel(c))
+        throw Error(path.string() + ": G-buffer has no channel " + std::string(c));
     GBuffer g;
     g.camera.width = w;
     g.camera.height = ht;
-    g.camera.cameraToWorld = fromImath(h.typedAttribute<Imf::M44dAttribute>("aofield.cameraToWorld").value());
+    g.camera.cameraToWorld =
+        fromImath(h.typedAttribute<Imf::M44dAttribute>("aofield.cameraToWorld").value());
     g.camera.yfov = h.typedAttribute<Imf::DoubleAttribute>("aofield.yfov").value();
-    if (!(g.camera.yfov > 0 && g.camera.yfov < 3.14159)) throw Error(path.string() + ": bad field of view in header");
-    if (const auto* s = h.findTypedAttribute<Imf::StringAttribute>("aofield.sceneSha256")) g.sceneHash = s->value();
+    if (!(g.camera.yfov > 0 && g.camera.yfov < 3.14159))
+      throw Error(path.string() + ": bad field of view in header");
+    if (const auto* s = h.findTypedAttribute<Imf::StringAttribute>("aofield.sceneSha256"))
+      g.sceneHash = s->value();
     const size_t n = static_cast<size_t>(w) * ht;
     g.depth.assign(n, 0.0f);
     std::vector<float> nc[3];
@@ -269,7 +300,8 @@ AoImage AoImage::read(const std::filesystem::path& path) {
     img.valid.assign(n, 1.0f);
     Imf::FrameBuffer fb;
     fb.insert("AO", floatSlice(img.ao.data(), img.width, dw));
-    if (h.channels().findChannel("valid")) fb.insert("valid", floatSlice(img.valid.data(), img.width, dw));
+    if (h.channels().findChannel("valid"))
+      fb.insert("valid", floatSlice(img.valid.data(), img.width, dw));
     if (h.channels().findChannel("AOStdErr")) {
       img.stdErr.assign(n, 0.0f);
       fb.insert("AOStdErr", floatSlice(img.stdErr.data(), img.width, dw));

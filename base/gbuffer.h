@@ -25,19 +25,21 @@ void checkExrHeader(const std::filesystem::path& path);
 
 struct GBuffer {
   Camera camera;
-  std::string sceneHash;            // SHA-256 of the scene it was rendered from
-  std::vector<float> depth;         // view depth (distance along -Z), +inf on background
-  std::vector<glm::vec3> normal;    // world space, unit, facing the camera; 0 on background
-  std::vector<uint32_t> objectId;   // glTF node index of the drawn mesh, kBackground if none
+  std::string sceneHash;           // SHA-256 of the scene it was rendered from
+  std::vector<float> depth;        // view depth (distance along -Z), +inf on background
+  std::vector<glm::vec3> normal;   // world space, unit, facing the camera; 0 on background
+  std::vector<uint32_t> objectId;  // glTF node index of the drawn mesh, kBackground if none
 
   int width() const { return camera.width; }
   int height() const { return camera.height; }
   size_t pixels() const { return static_cast<size_t>(camera.width) * camera.height; }
   size_t index(int x, int y) const { return static_cast<size_t>(y) * camera.width + x; }
-  bool isBackground(size_t i) const { return objectId[i] == kBackground || !std::isfinite(depth[i]); }
+  bool isBackground(size_t i) const {
+    return objectId[i] == kBackground || !std::isfinite(depth[i]);
+  }
   glm::dvec3 worldPoint(int x, int y) const { return camera.worldPoint(x, y, depth[index(x, y)]); }
 
-  void write(const std::filesystem::path& path) const;  // atomically
+  void write(const std::filesystem::path& path) const;     // atomically
   static GBuffer read(const std::filesystem::path& path);  // throws aof::Error
 };
 
@@ -48,7 +50,7 @@ struct AoImage {
   std::vector<float> valid;   // 1 where a surface was seen
   std::vector<float> stdErr;  // truth only: per-pixel standard error, else empty
 
-  void write(const std::filesystem::path& path) const;  // EXR: channels AO, valid (and AOStdErr)
+  void write(const std::filesystem::path& path) const;     // EXR: channels AO, valid (and AOStdErr)
   void writePng(const std::filesystem::path& path) const;  // 8-bit grey
   static AoImage read(const std::filesystem::path& path);  // needs channel AO; valid optional
 };

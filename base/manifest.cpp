@@ -9,7 +9,9 @@ namespace aof {
 
 using nlohmann::json;
 
-std::string toolVersion() { return AOFIELD_VERSION; }
+std::string toolVersion() {
+  return AOFIELD_VERSION;
+}
 
 const ManifestEntry* Manifest::find(const std::string& node, const std::string& kind) const {
   for (const ManifestEntry& e : entries)

@@ -24,7 +24,7 @@ double capOcclusion(double A, double cosB) {
   // b - s >= pi/2  <=>  cos b <= -sin s.
   if (cosB <= -sinS) return 0.0;
   // Partial: here sin b > 0 (|cos b| < sin s <= 1) and, unless s = pi/2, x > 0.
-  const double x = cosS / sinS;            // cot s
+  const double x = cosS / sinS;  // cot s
   const double y = std::clamp(-x * cosB / sinB, -1.0, 1.0);
   const double root = std::sqrt(std::max(0.0, 1.0 - y * y));
   const double e = (cosB * std::acos(y) - x * sinB * root) * sin2S + std::atan2(sinB * root, x);

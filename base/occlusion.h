@@ -19,7 +19,8 @@ double coneOcclusion(double A, double cosB);
 //   cap fully above the horizon (b + s <= pi/2):  o = sin^2 s * cos b
 //   cap fully below (b - s >= pi/2):              o = 0
 //   otherwise, with x = cot s and y = -x cot b:
-//     o = (1/pi) [ (cos b * acos(y) - x sin b sqrt(1 - y^2)) sin^2 s + atan(sin b sqrt(1 - y^2) / x) ]
+//     o = (1/pi) [ (cos b * acos(y) - x sin b sqrt(1 - y^2)) sin^2 s + atan(sin b sqrt(1 - y^2) /
+//     x) ]
 // At A = 1 (the whole upper hemisphere of the cap's axis) this is (1 + cos b) / 2.
 // A is clamped to [0, 1] and cosB to [-1, 1]; the result lies in [0, 1] and is never NaN.
 double capOcclusion(double A, double cosB);

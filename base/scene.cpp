@@ -39,9 +39,11 @@ class Loader {
       fail(where + " has " + std::to_string(type) + " components, expected " +
            std::to_string(components));
     const int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
-    if (csize <= 0) fail(where + " has an unknown component type " + std::to_string(a.componentType));
+    if (csize <= 0)
+      fail(where + " has an unknown component type " + std::to_string(a.componentType));
     const size_t count = a.count;
-    if (count > (size_t{1} << 31)) fail(where + " has an implausible count " + std::to_string(count));
+    if (count > (size_t{1} << 31))
+      fail(where + " has an implausible count " + std::to_string(count));
     std::vector<double> out(count * components, 0.0);
     const size_t elementSize = static_cast<size_t>(csize) * components;
     if (a.bufferView >= 0) {
@@ -62,8 +64,8 @@ class Loader {
       if (isize <= 0) fail(where + " has a bad sparse index type");
       const unsigned char* ib = viewBytes(a.sparse.indices.bufferView, a.sparse.indices.byteOffset,
                                           n, isize, where + " sparse indices");
-      const unsigned char* vb = viewBytes(a.sparse.values.bufferView, a.sparse.values.byteOffset,
-                                          n, elementSize, where + " sparse values");
+      const unsigned char* vb = viewBytes(a.sparse.values.bufferView, a.sparse.values.byteOffset, n,
+                                          elementSize, where + " sparse values");
       for (size_t k = 0; k < n; ++k) {
         const double idx = component(ib + k * isize, a.sparse.indices.componentType, false);
         if (!(idx >= 0 && idx < static_cast<double>(count)))
@@ -83,8 +85,7 @@ class Loader {
     if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-      fail("accessor " + std::to_string(index) + " (" + role +
-           ") must hold unsigned integers");
+      fail("accessor " + std::to_string(index) + " (" + role + ") must hold unsigned integers");
     std::vector<double> raw = readAccessor(index, 1, role);
     std::vector<uint32_t> out(raw.size());
     for (size_t i = 0; i < raw.size(); ++i) {
@@ -110,8 +111,10 @@ class Loader {
     if (v.byteStride && v.byteStride < elementSize)
       fail("bufferView " + std::to_string(viewIndex) + " has a stride smaller than its elements");
     const size_t needed = count == 0 ? 0 : offset + stride * (count - 1) + elementSize;
-    if (needed > v.byteLength || v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset)
-      fail(where + " reads past the end of bufferView " + std::to_string(viewIndex) + " or its buffer");
+    if (needed > v.byteLength || v.byteOffset > data.size() ||
+        v.byteLength > data.size() - v.byteOffset)
+      fail(where + " reads past the end of bufferView " + std::to_string(viewIndex) +
+           " or its buffer");
     return data.data() + v.byteOffset + offset;
   }
 
@@ -174,17 +177,20 @@ glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::s
     if (!finite(m)) L.fail(label + " has a non-finite matrix");
     return m;
   }
-  if (!n.matrix.empty()) L.fail(label + " has a matrix with " + std::to_string(n.matrix.size()) + " values");
+  if (!n.matrix.empty())
+    L.fail(label + " has a matrix with " + std::to_string(n.matrix.size()) + " values");
   glm::dmat4 t(1.0), r(1.0), s(1.0);
   if (!n.translation.empty()) {
     if (n.translation.size() != 3) L.fail(label + " translation must have 3 values");
-    t = glm::translate(glm::dmat4(1.0), glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
+    t = glm::translate(glm::dmat4(1.0),
+                       glm::dvec3(n.translation[0], n.translation[1], n.translation[2]));
   }
   if (!n.rotation.empty()) {
     if (n.rotation.size() != 4) L.fail(label + " rotation must have 4 values");
     glm::dquat q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);
     const double len = glm::length(q);
-    if (!(len > 1e-12) || !std::isfinite(len)) L.fail(label + " has a zero or non-finite rotation quaternion");
+    if (!(len > 1e-12) || !std::isfinite(len))
+      L.fail(label + " has a zero or non-finite rotation quaternion");
     r = glm::mat4_cast(q / len);
   }
   if (!n.scale.empty()) {
@@ -204,7 +210,8 @@ std::optional<json> extrasEntry(const json& extras, const char* key) {
     json parsed = json::parse(v.get<std::string>(), nullptr, false);
     if (!parsed.is_discarded()) v = parsed;
   }
-  if (v.is_boolean() || v.is_null()) return v.get<bool>() ? std::optional<json>(json::object()) : std::nullopt;
+  if (v.is_boolean() || v.is_null())
+    return v.get<bool>() ? std::optional<json>(json::object()) : std::nullopt;
   return v;
 }
 
@@ -217,7 +224,8 @@ std::optional<glm::vec<N, int>> intVector(const json& o, const char* key, const 
     L.fail(where + "." + key + " must be an array of " + std::to_string(N) + " integers");
   glm::vec<N, int> out;
   for (int i = 0; i < N; ++i) {
-    if (!v[i].is_number()) L.fail(where + "." + key + " must be an array of " + std::to_string(N) + " integers");
+    if (!v[i].is_number())
+      L.fail(where + "." + key + " must be an array of " + std::to_string(N) + " integers");
     const double d = v[i].get<double>();
     if (d != std::floor(d) || std::abs(d) > 1e6) L.fail(where + "." + key + " must hold integers");
     out[i] = static_cast<int>(d);
@@ -225,7 +233,8 @@ std::optional<glm::vec<N, int>> intVector(const json& o, const char* key, const 
   return out;
 }
 
-std::optional<double> number(const json& o, const char* key, const std::string& where, const Loader& L) {
+std::optional<double> number(const json& o, const char* key, const std::string& where,
+                             const Loader& L) {
   if (!o.contains(key)) return std::nullopt;
   if (!o[key].is_number() || !std::isfinite(o[key].get<double>()))
     L.fail(where + "." + key + " must be a finite number");
@@ -236,7 +245,8 @@ std::optional<double> number(const json& o, const char* key, const std::string& 
 TriangleMesh withFlatNormals(const TriangleMesh& m) {
   TriangleMesh out;
   for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-    const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]), c(m.positions[m.indices[t + 2]]);
+    const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
+        c(m.positions[m.indices[t + 2]]);
     const glm::dvec3 cr = glm::cross(b - a, c - a);
     const double len = glm::length(cr);
     const glm::vec3 n = len > 0 ? glm::vec3(cr / len) : glm::vec3(0);
@@ -262,7 +272,8 @@ std::string readFile(const std::filesystem::path& path) {
 Scene Scene::load(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(path.string() + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw Error(path.string() + ": is a directory, not a glTF file");
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(path.string() + ": is a directory, not a glTF file");
   const std::string bytes = readFile(path);
   return loadFromMemory(std::as_bytes(std::span(bytes.data(), bytes.size())), path.string(),
                         path.parent_path());
@@ -274,10 +285,9 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     throw Error(displayName + ": file too large");
   tinygltf::TinyGLTF gltf;
   gltf.SetStoreOriginalJSONForExtrasAndExtensions(true);
-  gltf.SetImageLoader(
-      [](tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*,
-         int, void*) { return true; },
-      nullptr);
+  gltf.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int,
+                         const unsigned char*, int, void*) { return true; },
+                      nullptr);
   tinygltf::Model model;
   std::string err, warn;
   const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
@@ -285,7 +295,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   bool ok;
   const std::string base = baseDir.empty() ? std::string(".") : baseDir.string();
   if (isGlb) {
-    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(bytes.size()), base);
+    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(bytes.size()),
+                                   base);
   } else {
     ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
                                   static_cast<unsigned>(bytes.size()), base);
@@ -296,9 +307,11 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     throw Error(displayName + ": malformed " + (isGlb ? "GLB" : "glTF") + ": " + first);
   }
   Loader L(model, displayName);
-  if (model.asset.version.rfind("2.", 0) != 0) L.fail("asset.version is '" + model.asset.version + "', not 2.x");
+  if (model.asset.version.rfind("2.", 0) != 0)
+    L.fail("asset.version is '" + model.asset.version + "', not 2.x");
   for (const std::string& ext : model.extensionsRequired) {
-    if (ext != "KHR_materials_unlit" && ext != "KHR_texture_transform" && ext != "KHR_materials_emissive_strength")
+    if (ext != "KHR_materials_unlit" && ext != "KHR_texture_transform" &&
+        ext != "KHR_materials_emissive_strength")
       L.fail("requires the unsupported extension " + ext);
   }
 
@@ -333,7 +346,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           L.fail(role + " POSITION holds a non-finite value at vertex " + std::to_string(i / 3));
       TriangleMesh part;
       part.positions.resize(n);
-      for (size_t i = 0; i < n; ++i) part.positions[i] = glm::vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+      for (size_t i = 0; i < n; ++i)
+        part.positions[i] = glm::vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
       auto nrm = p.attributes.find("NORMAL");
       if (nrm != p.attributes.end()) {
         std::vector<double> nn = L.readAccessor(nrm->second, 3, role + " NORMAL");
@@ -342,7 +356,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           for (size_t i = 0; i < n; ++i) {
             glm::dvec3 v(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]);
             const double len = glm::length(v);
-            part.normals[i] = (std::isfinite(len) && len > 1e-20) ? glm::vec3(v / len) : glm::vec3(0);
+            part.normals[i] =
+                (std::isfinite(len) && len > 1e-20) ? glm::vec3(v / len) : glm::vec3(0);
           }
         }
       }
@@ -359,8 +374,10 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
       } else {
         for (size_t i = 2; i < order.size(); ++i) {
           if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-            if (i % 2 == 0) part.indices.insert(part.indices.end(), {order[i - 2], order[i - 1], order[i]});
-            else part.indices.insert(part.indices.end(), {order[i - 1], order[i - 2], order[i]});
+            if (i % 2 == 0)
+              part.indices.insert(part.indices.end(), {order[i - 2], order[i - 1], order[i]});
+            else
+              part.indices.insert(part.indices.end(), {order[i - 1], order[i - 2], order[i]});
           } else {
             part.indices.insert(part.indices.end(), {order[0], order[i - 1], order[i]});
           }
@@ -385,14 +402,18 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     node.name = name;
     const std::string label = "node " + std::to_string(i) + " '" + node.name + "'";
     node.local = localTransform(gn, L, label);
-    if (gn.mesh >= static_cast<int>(model.meshes.size())) L.fail(label + " refers to a missing mesh");
+    if (gn.mesh >= static_cast<int>(model.meshes.size()))
+      L.fail(label + " refers to a missing mesh");
     node.mesh = gn.mesh;
-    if (gn.camera >= static_cast<int>(model.cameras.size())) L.fail(label + " refers to a missing camera");
+    if (gn.camera >= static_cast<int>(model.cameras.size()))
+      L.fail(label + " refers to a missing camera");
     node.camera = gn.camera;
     for (int c : gn.children) {
-      if (c < 0 || c >= static_cast<int>(nodeCount)) L.fail(label + " has a missing child " + std::to_string(c));
+      if (c < 0 || c >= static_cast<int>(nodeCount))
+        L.fail(label + " has a missing child " + std::to_string(c));
       if (scene.nodes_[c].parent != -1 || c == static_cast<int>(i))
-        L.fail(label + ": node " + std::to_string(c) + " has more than one parent (the node graph must be a tree)");
+        L.fail(label + ": node " + std::to_string(c) +
+               " has more than one parent (the node graph must be a tree)");
       scene.nodes_[c].parent = static_cast<int>(i);
       node.children.push_back(c);
     }
@@ -415,7 +436,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
         if (d->contains("plane")) {
           const json& pl = (*d)["plane"];
           if (pl.is_string()) {
-            if (pl.get<std::string>() != "auto") L.fail(where + ".aodecal.plane must be \"auto\" or [nx, ny, nz, d]");
+            if (pl.get<std::string>() != "auto")
+              L.fail(where + ".aodecal.plane must be \"auto\" or [nx, ny, nz, d]");
           } else if (pl.is_array() && pl.size() == 4) {
             glm::dvec4 v;
             for (int k = 0; k < 4; ++k) {
@@ -436,8 +458,10 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   // above gives every node at most one parent, and a cycle would need a parentless root).
   std::vector<int> roots;
   if (!model.scenes.empty()) {
-    const int si = model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
-                       ? model.defaultScene : 0;
+    const int si =
+        model.defaultScene >= 0 && model.defaultScene < static_cast<int>(model.scenes.size())
+            ? model.defaultScene
+            : 0;
     roots = model.scenes[si].nodes;
   } else {
     for (size_t i = 0; i < nodeCount; ++i)
@@ -445,7 +469,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   }
   std::vector<char> visited(nodeCount, 0);
   std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& parentWorld) {
-    if (visited[i]) L.fail("node " + std::to_string(i) + " is reached twice (a cycle or a shared node)");
+    if (visited[i])
+      L.fail("node " + std::to_string(i) + " is reached twice (a cycle or a shared node)");
     visited[i] = 1;
     Node& node = scene.nodes_[i];
     node.inScene = true;
@@ -453,8 +478,10 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     for (int c : node.children) walk(c, node.world);
   };
   for (int r : roots) {
-    if (r < 0 || r >= static_cast<int>(nodeCount)) L.fail("the scene refers to a missing node " + std::to_string(r));
-    if (scene.nodes_[r].parent >= 0) L.fail("scene root node " + std::to_string(r) + " has a parent");
+    if (r < 0 || r >= static_cast<int>(nodeCount))
+      L.fail("the scene refers to a missing node " + std::to_string(r));
+    if (scene.nodes_[r].parent >= 0)
+      L.fail("scene root node " + std::to_string(r) + " has a parent");
     walk(r, glm::dmat4(1.0));
   }
 
@@ -467,7 +494,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
       if (gc.perspective.aspectRatio > 0) cam.aspect = gc.perspective.aspectRatio;
       cam.znear = gc.perspective.znear;
       if (gc.perspective.zfar > 0) cam.zfar = gc.perspective.zfar;
-      if (!(cam.yfov > 0 && cam.yfov < 3.14159)) L.fail("camera " + std::to_string(ci) + " has an invalid yfov");
+      if (!(cam.yfov > 0 && cam.yfov < 3.14159))
+        L.fail("camera " + std::to_string(ci) + " has an invalid yfov");
     }
     for (size_t i = 0; i < nodeCount; ++i) {
       if (scene.nodes_[i].camera == static_cast<int>(ci) && scene.nodes_[i].inScene) {
@@ -517,6 +545,8 @@ bool Scene::isInSubtree(int node, int ancestor) const {
   return false;
 }
 
-Box Scene::worldBounds() const { return worldGeometry().bounds(); }
+Box Scene::worldBounds() const {
+  return worldGeometry().bounds();
+}
 
 }  // namespace aof

@@ -25,7 +25,8 @@ struct DecalSpec {  // extras.aodecal
   std::optional<glm::ivec2> res;
   std::optional<glm::dvec4> plane;  // (nx, ny, nz, d) with n.x + d = 0 on the plane; unset = auto
   std::optional<double> height;
-  std::optional<double> padding;  // margin around the object's footprint; unset = the baker's default
+  std::optional<double>
+      padding;  // margin around the object's footprint; unset = the baker's default
 };
 
 struct Node {

@@ -12,7 +12,8 @@ Scene fromJson(const std::string& json) {
 }
 
 // One triangle, positions embedded as a data URI (3 vertices of 12 bytes, then 3 uint16 indices).
-std::string triangleGltf(const std::string& nodeExtras, const std::string& indices = "AAABAAIAAAA=") {
+std::string triangleGltf(const std::string& nodeExtras,
+                         const std::string& indices = "AAABAAIAAAA=") {
   // positions (0,0,0) (1,0,0) (0,1,0) as float32 little endian, base64
   const std::string pos = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
   return R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],

@@ -11,7 +11,8 @@ TriangleMesh uvSphere(const glm::dvec3& c, double r, int segments, int rings) {
     const double theta = std::numbers::pi * j / rings;
     for (int i = 0; i <= segments; ++i) {
       const double phi = 2 * std::numbers::pi * i / segments;
-      const glm::dvec3 n(std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi));
+      const glm::dvec3 n(std::sin(theta) * std::cos(phi), std::cos(theta),
+                         std::sin(theta) * std::sin(phi));
       m.positions.push_back(glm::vec3(c + r * n));
       m.normals.push_back(glm::vec3(n));
     }
@@ -37,7 +38,8 @@ TriangleMesh box(const glm::dvec3& lo, const glm::dvec3& hi) {
       if (sign < 0) std::swap(u, v);  // keep u x v = n
       const uint32_t base = static_cast<uint32_t>(m.positions.size());
       for (auto [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) {
-        m.positions.push_back(glm::vec3(centre + half * (n + static_cast<double>(a) * u + static_cast<double>(b) * v)));
+        m.positions.push_back(glm::vec3(
+            centre + half * (n + static_cast<double>(a) * u + static_cast<double>(b) * v)));
         m.normals.push_back(glm::vec3(n));
       }
       m.indices.insert(m.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});

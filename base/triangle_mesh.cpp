@@ -15,8 +15,8 @@ Box TriangleMesh::bounds() const {
 void TriangleMesh::append(const TriangleMesh& other, const glm::dmat4& m) {
   const uint32_t base = static_cast<uint32_t>(positions.size());
   const glm::dmat3 normalMatrix = glm::transpose(glm::inverse(glm::dmat3(m)));
-  const bool keepNormals = (normals.size() == positions.size()) &&
-                           (other.normals.size() == other.positions.size());
+  const bool keepNormals =
+      (normals.size() == positions.size()) && (other.normals.size() == other.positions.size());
   if (!keepNormals) normals.clear();
   for (const glm::vec3& p : other.positions) positions.push_back(glm::vec3(m * glm::dvec4(p, 1.0)));
   if (keepNormals) {

@@ -18,8 +18,9 @@ namespace aof::cmd {
 
 Action addApplyCommand(CLI::App& app) {
   struct Args {
-    std::string scene, gbuffer, fields, out, png, engine = "reference", model = "cap", scope = "self",
-        format = "rgba8", gl = "auto", decalSelf = "skip";
+    std::string scene, gbuffer, fields, out, png, engine = "reference", model = "cap",
+                                                  scope = "self", format = "rgba8", gl = "auto",
+                                                  decalSelf = "skip";
     double normalOffset = 0.5;
     int bench = 0;
     int spus = 6, tile = 64, lsKib = 256;
@@ -33,26 +34,38 @@ Action addApplyCommand(CLI::App& app) {
   c->add_option("--fields", a->fields, "Directory written by aofield bake")->required();
   c->add_option("-o,--output", a->out, "Output AO EXR (channel AO, 1 = unoccluded)")->required();
   c->add_option("--png", a->png, "Also write an 8-bit PNG");
-  c->add_option("--engine", a->engine, "reference, gl or spu (simulated PS3 SPUs)")->capture_default_str();
+  c->add_option("--engine", a->engine, "reference, gl or spu (simulated PS3 SPUs)")
+      ->capture_default_str();
   c->add_option("--model", a->model, "Occlusion model: cone or cap")->capture_default_str();
-  c->add_option("--normal-offset", a->normalOffset, "Lookup offset along the normal, in voxels")->capture_default_str();
-  c->add_option("--offset-scope", a->scope, "Offset pixels of the field's own object (self) or all")->capture_default_str();
-  c->add_option("--field-format", a->format, "rgba8 (runtime .aofield) or float (.aofield.exr)")->capture_default_str();
-  c->add_option("--gl", a->gl, "GL backend for --engine gl: auto, egl or osmesa")->capture_default_str();
-  c->add_option("--decal-self", a->decalSelf, "A decal on its own object's pixels: skip or apply (docs/decals.md)")
+  c->add_option("--normal-offset", a->normalOffset, "Lookup offset along the normal, in voxels")
+      ->capture_default_str();
+  c->add_option("--offset-scope", a->scope, "Offset pixels of the field's own object (self) or all")
+      ->capture_default_str();
+  c->add_option("--field-format", a->format, "rgba8 (runtime .aofield) or float (.aofield.exr)")
+      ->capture_default_str();
+  c->add_option("--gl", a->gl, "GL backend for --engine gl: auto, egl or osmesa")
+      ->capture_default_str();
+  c->add_option("--decal-self", a->decalSelf,
+                "A decal on its own object's pixels: skip or apply (docs/decals.md)")
       ->capture_default_str();
   c->add_option("--bench", a->bench, "Run the apply N times after a warm-up and print its timing");
   // --engine spu (docs/spu-engine.md).
   std::vector<CLI::Option*> spuOptions = {
-      c->add_option("--spus", a->spus, "spu: simulated SPUs taking tile jobs (1..64)")->capture_default_str(),
-      c->add_option("--tile", a->tile, "spu: tile size in pixels (a multiple of 4 in 8..256)")->capture_default_str(),
-      c->add_option("--ls-kib", a->lsKib, "spu: local store per SPU in KiB (32 of it are code and stack)")
+      c->add_option("--spus", a->spus, "spu: simulated SPUs taking tile jobs (1..64)")
           ->capture_default_str(),
-      c->add_option("--trace", a->trace, "spu: write the frame's simulated timeline (Chrome trace JSON)"),
+      c->add_option("--tile", a->tile, "spu: tile size in pixels (a multiple of 4 in 8..256)")
+          ->capture_default_str(),
+      c->add_option("--ls-kib", a->lsKib,
+                    "spu: local store per SPU in KiB (32 of it are code and stack)")
+          ->capture_default_str(),
+      c->add_option("--trace", a->trace,
+                    "spu: write the frame's simulated timeline (Chrome trace JSON)"),
       c->add_option("--stats", a->stats, "spu: write per-job and frame statistics (JSON)"),
-      c->add_flag("--count-cycles", a->countCycles, "spu: count every job's cycles instead of the per-loop model"),
+      c->add_flag("--count-cycles", a->countCycles,
+                  "spu: count every job's cycles instead of the per-loop model"),
       c->add_flag("--normals-on-demand", a->normalsOnDemand,
-                  "spu: fetch normals and object ids only for tiles a field survives in, not with the depth")};
+                  "spu: fetch normals and object ids only for tiles a field survives in, not with "
+                  "the depth")};
   return [a, spuOptions]() {
     apply::ApplySettings s;
     auto model = apply::parseModel(a->model);
@@ -76,13 +89,18 @@ Action addApplyCommand(CLI::App& app) {
     spu::SpuEngineOptions spuOptionValues;
     if (a->engine == "spu") {
       if (s.format != apply::FieldFormat::Rgba8)
-        throw Error("--engine spu applies only --field-format rgba8: the SPU jobs DMA the runtime .aofield RGBA8 textures");
-      if (a->spus < 1 || a->spus > 64) throw Error("--spus must be between 1 and 64, got " + std::to_string(a->spus));
+        throw Error(
+            "--engine spu applies only --field-format rgba8: the SPU jobs DMA the runtime .aofield "
+            "RGBA8 textures");
+      if (a->spus < 1 || a->spus > 64)
+        throw Error("--spus must be between 1 and 64, got " + std::to_string(a->spus));
       if (a->tile < 8 || a->tile > 256 || a->tile % 4 != 0)
-        throw Error("--tile must be a multiple of 4 between 8 and 256, got " + std::to_string(a->tile));
+        throw Error("--tile must be a multiple of 4 between 8 and 256, got " +
+                    std::to_string(a->tile));
       if (a->lsKib <= 32 || a->lsKib > 65536)
-        throw Error("--ls-kib must be above the 32 KiB code-and-stack reserve and at most 65536, got " +
-                    std::to_string(a->lsKib));
+        throw Error(
+            "--ls-kib must be above the 32 KiB code-and-stack reserve and at most 65536, got " +
+            std::to_string(a->lsKib));
       spuOptionValues.spus = static_cast<uint32_t>(a->spus);
       spuOptionValues.tile = static_cast<uint32_t>(a->tile);
       spuOptionValues.lsKib = static_cast<uint32_t>(a->lsKib);
@@ -99,8 +117,8 @@ Action addApplyCommand(CLI::App& app) {
     const GBuffer g = GBuffer::read(a->gbuffer);
     const apply::FieldSet fields = apply::loadFieldSet(scene, a->fields, s.format);
     if (!g.sceneHash.empty() && g.sceneHash != scene.contentHash())
-      std::fprintf(stderr, "aofield apply: warning: %s was rendered from another scene than %s\n", a->gbuffer.c_str(),
-                   a->scene.c_str());
+      std::fprintf(stderr, "aofield apply: warning: %s was rendered from another scene than %s\n",
+                   a->gbuffer.c_str(), a->scene.c_str());
 
     std::unique_ptr<gl::Context> ctx;
     std::unique_ptr<apply::Engine> engine;
@@ -118,29 +136,40 @@ Action addApplyCommand(CLI::App& app) {
     engine->prepare(g, fields, s);
     const auto applyStart = std::chrono::steady_clock::now();
     AoImage ao = engine->run();
-    const double applyMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - applyStart).count();
+    const double applyMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - applyStart)
+            .count();
     if (a->bench > 0) {
       std::vector<double> ms;
       for (int i = 0; i < a->bench; ++i) {
         const auto t0 = std::chrono::steady_clock::now();
         engine->run(ao);
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
       }
       std::vector<double> sorted = ms;
       std::sort(sorted.begin(), sorted.end());
-      const double median = sorted.size() % 2 ? sorted[sorted.size() / 2]
-                                              : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
-      std::printf("apply ms: median %.3f min %.3f max %.3f\n", median, sorted.front(), sorted.back());
+      const double median = sorted.size() % 2
+                                ? sorted[sorted.size() / 2]
+                                : 0.5 * (sorted[sorted.size() / 2 - 1] + sorted[sorted.size() / 2]);
+      std::printf("apply ms: median %.3f min %.3f max %.3f\n", median, sorted.front(),
+                  sorted.back());
     }
     ao.write(a->out);
     if (!a->png.empty()) ao.writePng(a->png);
     if (spuEngine) {
-      if (!a->trace.empty()) writeFileAtomically(a->trace, spu::chromeTrace(spuEngine->timeline()).dump());
-      if (!a->stats.empty()) writeFileAtomically(a->stats, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+      if (!a->trace.empty())
+        writeFileAtomically(a->trace, spu::chromeTrace(spuEngine->timeline()).dump());
+      if (!a->stats.empty())
+        writeFileAtomically(a->stats, spu::toJson(spuEngine->stats()).dump(2) + "\n");
       const spu::SpuFrameStats& st = spuEngine->stats();
-      std::printf("spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA wait %.1f%%, "
-                  "host apply %.1f ms\n",
-                  st.frameMs, st.spus, st.clockHz / 1e9, 100 * st.utilisation, 100 * st.dmaWaitShare, applyMs);
+      std::printf(
+          "spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA wait "
+          "%.1f%%, "
+          "host apply %.1f ms\n",
+          st.frameMs, st.spus, st.clockHz / 1e9, 100 * st.utilisation, 100 * st.dmaWaitShare,
+          applyMs);
     }
     return 0;
   };

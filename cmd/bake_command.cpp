@@ -71,11 +71,13 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
   manifest.settings.update(extraSettings);
   manifest.entries = remote.entries;
   for (size_t i = 0; i < decals.size(); ++i)
-    manifest.entries.push_back(bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, o.outDir));
+    manifest.entries.push_back(
+        bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, o.outDir));
   manifest.write(o.outDir / "manifest.json");
   bake::BakeSummary summary;
   summary.entries = manifest.entries;
-  for (const bake::DecalPlan& d : decals) summary.decalTexels += static_cast<size_t>(d.res.x) * d.res.y;
+  for (const bake::DecalPlan& d : decals)
+    summary.decalTexels += static_cast<size_t>(d.res.x) * d.res.y;
   summary.voxels = remote.voxels;
   summary.glDescription = remote.glDescription.empty() ? localGl : remote.glDescription;
   return summary;
@@ -85,11 +87,13 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
 
 Action addBakeCommand(CLI::App& app) {
   auto args = std::make_shared<BakeArgs>();
-  CLI::App* c = app.add_subcommand("bake", "Bake the AO fields and decals of a glTF scene's objects");
+  CLI::App* c =
+      app.add_subcommand("bake", "Bake the AO fields and decals of a glTF scene's objects");
   c->add_option("scene", args->scene, "glTF 2.0 scene (.gltf or .glb); not with --merge");
   c->add_option("-o,--output", args->out, "Output directory")->capture_default_str();
-  c->add_option("--object", args->objects,
-                "Bake this node (by name) instead of the extras.aofield / extras.aodecal nodes; repeatable");
+  c->add_option(
+      "--object", args->objects,
+      "Bake this node (by name) instead of the extras.aofield / extras.aodecal nodes; repeatable");
   c->add_option("--res", args->res, "Voxel resolution X,Y,Z (overrides extras.aofield.res)");
   c->add_option("--cube", args->cube, "Cubemap face size in texels (default 32)");
   c->add_option("--padding", args->padding,
@@ -100,24 +104,31 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--method", args->method, "Bake method: " + bake::methodNames())
       ->capture_default_str();
   c->add_option("--lod-error", args->lodError,
-                 "raster: use a simplified mesh where its error stays under this many cubemap texels (0 = off)")
+                "raster: use a simplified mesh where its error stays under this many cubemap "
+                "texels (0 = off)")
       ->capture_default_str();
-  c->add_option("--refine", args->refine,
-                "Adaptive refinement: interpolate a voxel whose lattice neighbours' cone sums agree "
-                "within this fraction of 2 pi, instead of rendering it (0 = off, at most 0.5)")
+  c->add_option(
+       "--refine", args->refine,
+       "Adaptive refinement: interpolate a voxel whose lattice neighbours' cone sums agree "
+       "within this fraction of 2 pi, instead of rendering it (0 = off, at most 0.5)")
       ->capture_default_str();
   c->add_option("--boundary", args->boundary, "Boundary treatment: fade, max or none")
       ->capture_default_str();
-  c->add_option("--decal-res", args->decalRes, "Decal texture size U,V (overrides extras.aodecal.res)");
+  c->add_option("--decal-res", args->decalRes,
+                "Decal texture size U,V (overrides extras.aodecal.res)");
   c->add_option("--decal-method", args->decalMethod,
-                "Decal layers from: heightfield (integration over the rendered height field) or raycast (Embree)")
+                "Decal layers from: heightfield (integration over the rendered height field) or "
+                "raycast (Embree)")
       ->capture_default_str();
-  c->add_option("--decal-interior", args->decalInterior,
-                "Decal texels inside the object: fill (from outside neighbours) or keep (raw, shows halos)")
+  c->add_option(
+       "--decal-interior", args->decalInterior,
+       "Decal texels inside the object: fill (from outside neighbours) or keep (raw, shows halos)")
       ->capture_default_str();
-  c->add_option("--decal-azimuths", args->decalAzimuths, "heightfield: azimuth directions per texel")
+  c->add_option("--decal-azimuths", args->decalAzimuths,
+                "heightfield: azimuth directions per texel")
       ->capture_default_str();
-  c->add_option("--decal-rays", args->decalRays, "raycast: rays per texel and layer")->capture_default_str();
+  c->add_option("--decal-rays", args->decalRays, "raycast: rays per texel and layer")
+      ->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress bar or messages");
   c->add_flag("--json", args->json, "Print a JSON summary on stdout");
   c->add_option("--server", args->server,
@@ -135,8 +146,7 @@ Action addBakeCommand(CLI::App& app) {
     if (!args->merge.empty()) {
       if (!args->scene.empty() || !args->server.empty() || !args->shard.empty() ||
           !args->objects.empty() || !args->res.empty() || args->cube || args->padding ||
-          explicitGl || c->count("--method") || c->count("--boundary") ||
-          c->count("--refine"))
+          explicitGl || c->count("--method") || c->count("--boundary") || c->count("--refine"))
         throw Error(
             "--merge joins finished shard directories; it takes no scene and no bake options");
       const server::MergeSummary m = server::mergeShards(
@@ -177,9 +187,11 @@ Action addBakeCommand(CLI::App& app) {
     if (!method)
       throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
     o.method = *method;
-    if (!(args->lodError >= 0.0 && args->lodError <= 8.0)) throw Error("--lod-error must be between 0 and 8 texels");
+    if (!(args->lodError >= 0.0 && args->lodError <= 8.0))
+      throw Error("--lod-error must be between 0 and 8 texels");
     o.lodErrorTexels = args->lodError;
-    if (!(args->refine >= 0.0 && args->refine <= 0.5)) throw Error("--refine must be between 0 and 0.5 (0 = off)");
+    if (!(args->refine >= 0.0 && args->refine <= 0.5))
+      throw Error("--refine must be between 0 and 0.5 (0 = off)");
     if (args->refine > 0.0 && !args->server.empty())
       throw Error("--refine is a local bake option; with --server the server's settings apply");
     o.refineTolerance = args->refine;
@@ -188,14 +200,17 @@ Action addBakeCommand(CLI::App& app) {
     o.boundary = *boundary;
     if (!args->decalRes.empty()) o.decalRes = parseIntPair(args->decalRes, "--decal-res");
     auto decalMethod = bake::parseDecalMethod(args->decalMethod);
-    if (!decalMethod) throw Error("--decal-method '" + args->decalMethod + "': expected heightfield or raycast");
+    if (!decalMethod)
+      throw Error("--decal-method '" + args->decalMethod + "': expected heightfield or raycast");
     o.decalMethod = *decalMethod;
     if (args->decalInterior != "fill" && args->decalInterior != "keep")
       throw Error("--decal-interior '" + args->decalInterior + "': expected fill or keep");
     o.decalFillInterior = args->decalInterior == "fill";
-    if (args->decalAzimuths < 4 || args->decalAzimuths > 1024) throw Error("--decal-azimuths must be between 4 and 1024");
+    if (args->decalAzimuths < 4 || args->decalAzimuths > 1024)
+      throw Error("--decal-azimuths must be between 4 and 1024");
     o.decalAzimuths = args->decalAzimuths;
-    if (args->decalRays < 1 || args->decalRays > 65536) throw Error("--decal-rays must be between 1 and 65536");
+    if (args->decalRays < 1 || args->decalRays > 65536)
+      throw Error("--decal-rays must be between 1 and 65536");
     o.decalRays = args->decalRays;
     o.progressBar = !args->quiet && bake::stderrIsTerminal();
     std::optional<server::Shard> shard;
@@ -251,8 +266,9 @@ Action addBakeCommand(CLI::App& app) {
     if (args->json) {
       std::cout << report.dump(2) << "\n";
     } else if (!args->quiet) {
-      const size_t decals = static_cast<size_t>(std::count_if(
-          summary.entries.begin(), summary.entries.end(), [](const ManifestEntry& e) { return e.kind == "decal"; }));
+      const size_t decals = static_cast<size_t>(
+          std::count_if(summary.entries.begin(), summary.entries.end(),
+                        [](const ManifestEntry& e) { return e.kind == "decal"; }));
       std::printf(
           "baked %zu field(s), %zu voxels, %zu decal(s) in %.2f s (%.0f voxels/s) with %s",
           summary.entries.size() - decals, summary.voxels, decals, summary.seconds,

@@ -14,9 +14,11 @@ Action addGbufferCommand(CLI::App& app) {
     std::string scene, camera, size = "1280x720", out, gl = "auto";
   };
   auto a = std::make_shared<Args>();
-  CLI::App* c = app.add_subcommand("gbuffer", "Rasterise a scene into an EXR G-buffer (depth, normal, node index)");
+  CLI::App* c = app.add_subcommand(
+      "gbuffer", "Rasterise a scene into an EXR G-buffer (depth, normal, node index)");
   c->add_option("scene", a->scene, "glTF 2.0 scene")->required();
-  c->add_option("--camera", a->camera, "Camera node name, camera index, or eye=X,Y,Z;target=X,Y,Z;up=X,Y,Z;fov=DEG")
+  c->add_option("--camera", a->camera,
+                "Camera node name, camera index, or eye=X,Y,Z;target=X,Y,Z;up=X,Y,Z;fov=DEG")
       ->required();
   c->add_option("--size", a->size, "Image size WxH")->capture_default_str();
   c->add_option("-o,--output", a->out, "Output G-buffer EXR")->required();
@@ -32,7 +34,8 @@ Action addGbufferCommand(CLI::App& app) {
     g.write(a->out);
     size_t covered = 0;
     for (size_t i = 0; i < g.pixels(); ++i) covered += g.isBackground(i) ? 0 : 1;
-    std::printf("gbuffer %dx%d: %zu surface pixels -> %s\n", size.x, size.y, covered, a->out.c_str());
+    std::printf("gbuffer %dx%d: %zu surface pixels -> %s\n", size.x, size.y, covered,
+                a->out.c_str());
     return 0;
   };
 }

@@ -16,9 +16,11 @@ Action addReportCommand(CLI::App& app) {
     bool quick = false;
   };
   auto a = std::make_shared<Args>();
-  CLI::App* c = app.add_subcommand("report", "Sweep bake and apply settings and report error against run time");
+  CLI::App* c = app.add_subcommand(
+      "report", "Sweep bake and apply settings and report error against run time");
   c->add_option("scene", a->scene, "glTF 2.0 scene with extras.aofield nodes")->required();
-  c->add_option("-o,--output", a->out, "Report directory (report.md, results.csv, PNGs)")->required();
+  c->add_option("-o,--output", a->out, "Report directory (report.md, results.csv, PNGs)")
+      ->required();
   c->add_option("--size", a->size, "Image size for every camera")->capture_default_str();
   c->add_option("--rays", a->rays, "Truth rays per pixel")->capture_default_str();
   c->add_option("--gl", a->gl, "GL backend: auto, egl or osmesa")->capture_default_str();
@@ -35,12 +37,18 @@ Action addReportCommand(CLI::App& app) {
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
     o.backend = *backend;
     // The spu engine at its defaults (6 SPUs, 64-pixel tiles): PS3 ms next to host ms.
-    o.engines.push_back({"spu", [](gl::Context&) -> std::unique_ptr<apply::Engine> { return spu::makeSpuEngine(); },
-                         [](const apply::Engine& e) { return static_cast<const spu::SpuEngine&>(e).stats().frameMs; }});
+    o.engines.push_back(
+        {"spu", [](gl::Context&) -> std::unique_ptr<apply::Engine> { return spu::makeSpuEngine(); },
+         [](const apply::Engine& e) {
+           return static_cast<const spu::SpuEngine&>(e).stats().frameMs;
+         }});
     const Scene scene = Scene::load(a->scene);
     report::writeReport(scene, o);
-    std::printf("report written to %s (report.md, results.csv, error_vs_bake_time.png, error_vs_apply_time.png, "
-                "ao.png, truth.png, error.png)\n", a->out.c_str());
+    std::printf(
+        "report written to %s (report.md, results.csv, error_vs_bake_time.png, "
+        "error_vs_apply_time.png, "
+        "ao.png, truth.png, error.png)\n",
+        a->out.c_str());
     return 0;
   };
 }

@@ -47,20 +47,24 @@ GBuffer renderGBuffer(gl::Context& ctx, const Scene& scene, const Camera& camera
   const glm::mat4 viewProjection = glm::mat4(camera.projection(nearPlane, farPlane) * rotation);
   const glm::mat3 rot3 = glm::mat3(glm::dmat3(worldToCamera));
 
-  gl::Program program = gl::buildProgram(ctx, {.vertex = "gbuffer.vert", .fragment = "gbuffer.frag"});
+  gl::Program program =
+      gl::buildProgram(ctx, {.vertex = "gbuffer.vert", .fragment = "gbuffer.frag"});
   gl::VertexArray vao(gl);
   gl::Buffer vbo[3] = {gl::Buffer(gl), gl::Buffer(gl), gl::Buffer(gl)};
   gl.BindVertexArray(vao.id());
   gl.BindBuffer(GL_ARRAY_BUFFER, vbo[0].id());
-  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(positions.size() * 12), positions.data(), GL_STATIC_DRAW);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(positions.size() * 12), positions.data(),
+                GL_STATIC_DRAW);
   gl.EnableVertexAttribArray(0);
   gl.VertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
   gl.BindBuffer(GL_ARRAY_BUFFER, vbo[1].id());
-  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(normals.size() * 12), normals.data(), GL_STATIC_DRAW);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(normals.size() * 12), normals.data(),
+                GL_STATIC_DRAW);
   gl.EnableVertexAttribArray(1);
   gl.VertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
   gl.BindBuffer(GL_ARRAY_BUFFER, vbo[2].id());
-  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(nodes.size() * 4), nodes.data(), GL_STATIC_DRAW);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(nodes.size() * 4), nodes.data(),
+                GL_STATIC_DRAW);
   gl.EnableVertexAttribArray(2);
   gl.VertexAttribIPointer(2, 1, GL_UNSIGNED_INT, 4, nullptr);
 
@@ -95,8 +99,10 @@ GBuffer renderGBuffer(gl::Context& ctx, const Scene& scene, const Camera& camera
   gl.Disable(GL_CULL_FACE);
   gl.Disable(GL_BLEND);
   gl.UseProgram(program.id());
-  gl.UniformMatrix4fv(gl.GetUniformLocation(program.id(), "viewProjection"), 1, GL_FALSE, glm::value_ptr(viewProjection));
-  gl.UniformMatrix3fv(gl.GetUniformLocation(program.id(), "worldToCameraRotation"), 1, GL_FALSE, glm::value_ptr(rot3));
+  gl.UniformMatrix4fv(gl.GetUniformLocation(program.id(), "viewProjection"), 1, GL_FALSE,
+                      glm::value_ptr(viewProjection));
+  gl.UniformMatrix3fv(gl.GetUniformLocation(program.id(), "worldToCameraRotation"), 1, GL_FALSE,
+                      glm::value_ptr(rot3));
   gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(positions.size()));
 
   std::vector<float> nd(static_cast<size_t>(w) * h * 4);

@@ -8,8 +8,8 @@ namespace aof::gl {
 
 Api loadApi(const ProcLoader& load, const std::string& backendName) {
   Api api;
-#define AOF_GL_LOAD(type, name)                                                          \
-  api.name = reinterpret_cast<type>(load("gl" #name));                                  \
+#define AOF_GL_LOAD(type, name)                        \
+  api.name = reinterpret_cast<type>(load("gl" #name)); \
   if (!api.name) throw Error(backendName + ": the GL implementation lacks gl" #name);
   AOF_GL_FUNCTIONS(AOF_GL_LOAD)
 #undef AOF_GL_LOAD

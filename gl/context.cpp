@@ -15,9 +15,12 @@ std::optional<Backend> parseBackend(std::string_view s) {
 
 std::string_view toString(Backend b) {
   switch (b) {
-    case Backend::Auto: return "auto";
-    case Backend::Egl: return "egl";
-    case Backend::OSMesa: return "osmesa";
+    case Backend::Auto:
+      return "auto";
+    case Backend::Egl:
+      return "egl";
+    case Backend::OSMesa:
+      return "osmesa";
   }
   return "auto";
 }
@@ -27,14 +30,16 @@ void Context::finishSetup(Backend backend, const std::string& platform, const Pr
   api_ = loadApi(loader, platform);
   const char* version = reinterpret_cast<const char*>(api_.GetString(GL_VERSION));
   const char* renderer = reinterpret_cast<const char*>(api_.GetString(GL_RENDERER));
-  description_ = platform + ": " + (version ? version : "?") + " (" + (renderer ? renderer : "?") + ")";
+  description_ =
+      platform + ": " + (version ? version : "?") + " (" + (renderer ? renderer : "?") + ")";
 }
 
 bool Context::hasExtension(std::string_view name) const {
   GLint n = 0;
   api_.GetIntegerv(GL_NUM_EXTENSIONS, &n);
   for (GLint i = 0; i < n; ++i) {
-    const char* e = reinterpret_cast<const char*>(api_.GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+    const char* e =
+        reinterpret_cast<const char*>(api_.GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
     if (e && name == e) return true;
   }
   return false;

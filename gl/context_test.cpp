@@ -13,13 +13,20 @@ void expectWorks(Backend b) {
   EXPECT_EQ(ctx->backend(), b);
   EXPECT_NE(ctx->description().find("llvmpipe"), std::string::npos) << ctx->description();
   // The shared shader source compiles on this backend.
-  Program p = buildProgram(*ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
+  Program p =
+      buildProgram(*ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
   EXPECT_TRUE(p);
 }
 
-TEST(Context, EglSurfaceless) { expectWorks(Backend::Egl); }
-TEST(Context, OSMesa) { expectWorks(Backend::OSMesa); }
-TEST(Context, AutoPrefersEgl) { EXPECT_EQ(createContext(Backend::Auto)->backend(), Backend::Egl); }
+TEST(Context, EglSurfaceless) {
+  expectWorks(Backend::Egl);
+}
+TEST(Context, OSMesa) {
+  expectWorks(Backend::OSMesa);
+}
+TEST(Context, AutoPrefersEgl) {
+  EXPECT_EQ(createContext(Backend::Auto)->backend(), Backend::Egl);
+}
 TEST(Context, BothInOneProcess) {
   auto a = createContext(Backend::Egl);
   auto b = createContext(Backend::OSMesa);

@@ -24,8 +24,8 @@ class EglContext final : public Context {
   EglContext() {
     const char* clientExtensions = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     const std::string ext = clientExtensions ? clientExtensions : "";
-    auto getPlatformDisplay =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    auto getPlatformDisplay = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     if (!getPlatformDisplay) throw Error("eglGetPlatformDisplayEXT is not available");
     std::string platform, why;
     if (ext.find("EGL_MESA_platform_surfaceless") != std::string::npos) {
@@ -58,14 +58,17 @@ class EglContext final : public Context {
       if (display_ == EGL_NO_DISPLAY) why += "; device platform: no usable device";
     }
     if (display_ == EGL_NO_DISPLAY) throw Error(why);
-    if (!eglBindAPI(EGL_OPENGL_ES_API)) throw Error("eglBindAPI(OpenGL ES): " + eglErrorName(eglGetError()));
+    if (!eglBindAPI(EGL_OPENGL_ES_API))
+      throw Error("eglBindAPI(OpenGL ES): " + eglErrorName(eglGetError()));
 
     EGLConfig config = nullptr;
     const EGLint configAttribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_NONE};
     EGLint numConfigs = 0;
-    if (!eglChooseConfig(display_, configAttribs, &config, 1, &numConfigs) || numConfigs == 0) config = nullptr;
+    if (!eglChooseConfig(display_, configAttribs, &config, 1, &numConfigs) || numConfigs == 0)
+      config = nullptr;
     for (EGLint minor : {2, 1}) {
-      const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, minor, EGL_NONE};
+      const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, minor,
+                                EGL_NONE};
       context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, attribs);
       if (context_ != EGL_NO_CONTEXT) break;
     }
@@ -79,7 +82,8 @@ class EglContext final : public Context {
   // The display is not terminated: EGL displays are shared process-wide, and terminating one
   // would tear down every other context made on it.
   ~EglContext() override {
-    if (eglGetCurrentContext() == context_) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    if (eglGetCurrentContext() == context_)
+      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, context_);
   }
 
@@ -95,6 +99,8 @@ class EglContext final : public Context {
 
 }  // namespace
 
-std::unique_ptr<Context> createEglContext() { return std::make_unique<EglContext>(); }
+std::unique_ptr<Context> createEglContext() {
+  return std::make_unique<EglContext>();
+}
 
 }  // namespace aof::gl

@@ -16,9 +16,11 @@ class OSMesaBackendContext final : public Context {
       context_ = osmesa::createCoreContext(major, minor);
       if (context_) break;
     }
-    if (!context_) throw Error("OSMesaCreateContextAttribs failed for OpenGL 4.5 and 3.3 core profiles");
+    if (!context_)
+      throw Error("OSMesaCreateContextAttribs failed for OpenGL 4.5 and 3.3 core profiles");
     makeCurrent();
-    finishSetup(Backend::OSMesa, "OSMesa", [](const char* name) { return osmesa::procAddress(name); });
+    finishSetup(Backend::OSMesa, "OSMesa",
+                [](const char* name) { return osmesa::procAddress(name); });
   }
   ~OSMesaBackendContext() override { osmesa::destroy(context_); }
 
@@ -33,6 +35,8 @@ class OSMesaBackendContext final : public Context {
 
 }  // namespace
 
-std::unique_ptr<Context> createOSMesaContext() { return std::make_unique<OSMesaBackendContext>(); }
+std::unique_ptr<Context> createOSMesaContext() {
+  return std::make_unique<OSMesaBackendContext>();
+}
 
 }  // namespace aof::gl

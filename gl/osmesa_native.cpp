@@ -5,8 +5,17 @@
 namespace aof::gl::osmesa {
 
 void* createCoreContext(int major, int minor) {
-  const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-                         OSMESA_CONTEXT_MAJOR_VERSION, major, OSMESA_CONTEXT_MINOR_VERSION, minor, 0};
+  const int attribs[] = {OSMESA_FORMAT,
+                         OSMESA_RGBA,
+                         OSMESA_DEPTH_BITS,
+                         0,
+                         OSMESA_PROFILE,
+                         OSMESA_CORE_PROFILE,
+                         OSMESA_CONTEXT_MAJOR_VERSION,
+                         major,
+                         OSMESA_CONTEXT_MINOR_VERSION,
+                         minor,
+                         0};
   return OSMesaCreateContextAttribs(attribs, nullptr);
 }
 
@@ -14,8 +23,12 @@ bool makeCurrent(void* context, unsigned char* rgbaPixel) {
   return OSMesaMakeCurrent(static_cast<OSMesaContext>(context), rgbaPixel, GL_UNSIGNED_BYTE, 1, 1);
 }
 
-void destroy(void* context) { OSMesaDestroyContext(static_cast<OSMesaContext>(context)); }
+void destroy(void* context) {
+  OSMesaDestroyContext(static_cast<OSMesaContext>(context));
+}
 
-void* procAddress(const char* name) { return reinterpret_cast<void*>(OSMesaGetProcAddress(name)); }
+void* procAddress(const char* name) {
+  return reinterpret_cast<void*>(OSMesaGetProcAddress(name));
+}
 
 }  // namespace aof::gl::osmesa

@@ -34,7 +34,8 @@ std::string expandIncludes(std::string_view text, int depth = 0) {
     const std::string_view line = text.substr(pos, end - pos);
     if (line.rfind("#include \"", 0) == 0) {
       const size_t close = line.find('"', 10);
-      if (close == std::string_view::npos) throw Error("malformed shader include: " + std::string(line));
+      if (close == std::string_view::npos)
+        throw Error("malformed shader include: " + std::string(line));
       out += expandIncludes(shaderSource(line.substr(10, close - 10)), depth + 1);
       out += "\n";
     } else {
@@ -46,7 +47,8 @@ std::string expandIncludes(std::string_view text, int depth = 0) {
   return out;
 }
 
-GLuint compile(const Context& ctx, GLenum stage, std::string_view file, const std::vector<std::string>& defines) {
+GLuint compile(const Context& ctx, GLenum stage, std::string_view file,
+               const std::vector<std::string>& defines) {
   const Api& gl = ctx.api();
   const std::string source = preamble(ctx, stage, defines) + expandIncludes(shaderSource(file));
   const GLuint shader = gl.CreateShader(stage);
@@ -72,13 +74,17 @@ std::string_view shaderSource(std::string_view fileName) {
   throw Error("no embedded shader named " + std::string(fileName));
 }
 
-Program buildProgram(const Context& ctx, const ShaderStages& stages, const std::vector<std::string>& defines) {
+Program buildProgram(const Context& ctx, const ShaderStages& stages,
+                     const std::vector<std::string>& defines) {
   const Api& gl = ctx.api();
   Program program(gl);
   std::vector<GLuint> shaders;
-  if (!stages.vertex.empty()) shaders.push_back(compile(ctx, GL_VERTEX_SHADER, stages.vertex, defines));
-  if (!stages.fragment.empty()) shaders.push_back(compile(ctx, GL_FRAGMENT_SHADER, stages.fragment, defines));
-  if (!stages.compute.empty()) shaders.push_back(compile(ctx, GL_COMPUTE_SHADER, stages.compute, defines));
+  if (!stages.vertex.empty())
+    shaders.push_back(compile(ctx, GL_VERTEX_SHADER, stages.vertex, defines));
+  if (!stages.fragment.empty())
+    shaders.push_back(compile(ctx, GL_FRAGMENT_SHADER, stages.fragment, defines));
+  if (!stages.compute.empty())
+    shaders.push_back(compile(ctx, GL_COMPUTE_SHADER, stages.compute, defines));
   for (GLuint s : shaders) gl.AttachShader(program.id(), s);
   gl.LinkProgram(program.id());
   for (GLuint s : shaders) gl.DeleteShader(s);

@@ -18,6 +18,7 @@ struct ShaderStages {
   std::string_view vertex{}, fragment{}, compute{};  // file names in shaders/, empty = absent
 };
 
-Program buildProgram(const Context& ctx, const ShaderStages& stages, const std::vector<std::string>& defines = {});
+Program buildProgram(const Context& ctx, const ShaderStages& stages,
+                     const std::vector<std::string>& defines = {});
 
 }  // namespace aof::gl

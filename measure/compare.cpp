@@ -28,8 +28,8 @@ bool isValid(const AoImage& image, size_t i) {
 
 ImageStats compare(const AoImage& a, const AoImage& b, const CompareOptions& options) {
   if (a.width != b.width || a.height != b.height)
-    throw Error("cannot compare images of different sizes: " + options.nameA + " is " + sizeText(a) + ", " +
-                options.nameB + " is " + sizeText(b));
+    throw Error("cannot compare images of different sizes: " + options.nameA + " is " +
+                sizeText(a) + ", " + options.nameB + " is " + sizeText(b));
   checkConsistent(a, options.nameA);
   checkConsistent(b, options.nameB);
 
@@ -37,7 +37,9 @@ ImageStats compare(const AoImage& a, const AoImage& b, const CompareOptions& opt
   double sum = 0.0, sumAbs = 0.0, sumSquares = 0.0;
   for (size_t i = 0; i < a.ao.size(); ++i) {
     if (!isValid(a, i) || !isValid(b, i)) continue;
-    if (options.occludedBelow && !(a.ao[i] < *options.occludedBelow || b.ao[i] < *options.occludedBelow)) continue;
+    if (options.occludedBelow &&
+        !(a.ao[i] < *options.occludedBelow || b.ao[i] < *options.occludedBelow))
+      continue;
     const double e = static_cast<double>(a.ao[i]) - static_cast<double>(b.ao[i]);
     sum += e;
     sumAbs += std::abs(e);
@@ -53,7 +55,8 @@ ImageStats compare(const AoImage& a, const AoImage& b, const CompareOptions& opt
   s.rmse = std::sqrt(sumSquares / n);
   s.bias = sum / n;
   const size_t rank = (99 * s.count + 99) / 100;  // ceil(0.99 n), 1-based
-  std::nth_element(absErrors.begin(), absErrors.begin() + static_cast<ptrdiff_t>(rank - 1), absErrors.end());
+  std::nth_element(absErrors.begin(), absErrors.begin() + static_cast<ptrdiff_t>(rank - 1),
+                   absErrors.end());
   s.p99 = absErrors[rank - 1];
   s.max = *std::max_element(absErrors.begin(), absErrors.end());
   return s;

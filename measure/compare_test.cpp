@@ -22,8 +22,10 @@ TEST(Compare, KnownStatistics) {
   // Errors a - b over the compared pixels: +0.1, -0.2, +0.3, 0, +0.4 (pixel 5 invalid in b,
   // pixel 6 NaN in a, pixel 7 background in a).
   const float nan = std::nanf("");
-  const AoImage a = image(4, 2, {0.6f, 0.3f, 0.9f, 1.0f, 0.8f, 0.2f, nan, 0.0f}, {1, 1, 1, 1, 1, 1, 1, 0});
-  const AoImage b = image(4, 2, {0.5f, 0.5f, 0.6f, 1.0f, 0.4f, 0.9f, 0.5f, 1.0f}, {1, 1, 1, 1, 1, 0, 1, 1});
+  const AoImage a =
+      image(4, 2, {0.6f, 0.3f, 0.9f, 1.0f, 0.8f, 0.2f, nan, 0.0f}, {1, 1, 1, 1, 1, 1, 1, 0});
+  const AoImage b =
+      image(4, 2, {0.5f, 0.5f, 0.6f, 1.0f, 0.4f, 0.9f, 0.5f, 1.0f}, {1, 1, 1, 1, 1, 0, 1, 1});
   const ImageStats s = compare(a, b);
   EXPECT_EQ(s.count, 5u);
   EXPECT_NEAR(s.mae, (0.1 + 0.2 + 0.3 + 0.0 + 0.4) / 5, 1e-6);
@@ -61,7 +63,8 @@ TEST(Compare, BelowKeepsPixelsOccludedInEitherImage) {
 TEST(Compare, NothingToCompareGivesNaN) {
   const ImageStats s = compare(image(2, 1, {1, 1}, {0, 0}), image(2, 1, {1, 1}));
   EXPECT_EQ(s.count, 0u);
-  EXPECT_TRUE(std::isnan(s.mae) && std::isnan(s.rmse) && std::isnan(s.bias) && std::isnan(s.p99) && std::isnan(s.max));
+  EXPECT_TRUE(std::isnan(s.mae) && std::isnan(s.rmse) && std::isnan(s.bias) && std::isnan(s.p99) &&
+              std::isnan(s.max));
 }
 
 TEST(Compare, SizeMismatchNamesBothImages) {

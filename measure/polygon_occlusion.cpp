@@ -6,7 +6,8 @@
 
 namespace aof::measure {
 
-double polygonOcclusion(const glm::dvec3& p, const glm::dvec3& n, std::span<const glm::dvec3> polygon) {
+double polygonOcclusion(const glm::dvec3& p, const glm::dvec3& n,
+                        std::span<const glm::dvec3> polygon) {
   // Sutherland-Hodgman against the tangent plane.
   std::vector<glm::dvec3> r;
   for (size_t i = 0; i < polygon.size(); ++i) {
@@ -32,7 +33,8 @@ double convexMeshOcclusion(const glm::dvec3& p, const glm::dvec3& n, const Trian
     const glm::dvec3 v[3] = {glm::dvec3(mesh.positions[mesh.indices[3 * t]]),
                              glm::dvec3(mesh.positions[mesh.indices[3 * t + 1]]),
                              glm::dvec3(mesh.positions[mesh.indices[3 * t + 2]])};
-    if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), p - v[0]) > 0) o += polygonOcclusion(p, n, v);
+    if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), p - v[0]) > 0)
+      o += polygonOcclusion(p, n, v);
   }
   return o;
 }

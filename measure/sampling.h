@@ -26,7 +26,9 @@ inline constexpr uint64_t kGolden64 = 0x9E3779B97F4A7C15ull;  // 2^64 / golden r
 
 // The key of one random stream, e.g. (seed, pixel index).  Mixing `a` before combining
 // keeps nearby (a, b) pairs from producing overlapping Weyl sequences.
-inline uint64_t streamKey(uint64_t a, uint64_t b) { return mix64(mix64(a + kGolden64) ^ (b * kGolden64)); }
+inline uint64_t streamKey(uint64_t a, uint64_t b) {
+  return mix64(mix64(a + kGolden64) ^ (b * kGolden64));
+}
 
 // Element `counter` of stream `key`: two uniforms in [0, 1) with 32 bits each.
 inline glm::dvec2 uniform2(uint64_t key, uint64_t counter) {
@@ -66,7 +68,8 @@ class Strata {
     }
     const int64_t column = s - first;
     return {(static_cast<double>(column) + xi.x) / static_cast<double>(columns),
-            (static_cast<double>(first) + static_cast<double>(columns) * xi.y) / static_cast<double>(n_)};
+            (static_cast<double>(first) + static_cast<double>(columns) * xi.y) /
+                static_cast<double>(n_)};
   }
 
  private:

@@ -46,7 +46,8 @@ TEST(Sampling, StrataTileTheSquareWithOneSamplePerCell) {
       lo[s] = strata.sample(s, {0.0, 0.0});
       hi[s] = strata.sample(s, {1.0, 1.0});
       area += (hi[s].x - lo[s].x) * (hi[s].y - lo[s].y);
-      EXPECT_NEAR((hi[s].x - lo[s].x) * (hi[s].y - lo[s].y), 1.0 / n, 1e-12) << "n=" << n << " s=" << s;
+      EXPECT_NEAR((hi[s].x - lo[s].x) * (hi[s].y - lo[s].y), 1.0 / n, 1e-12)
+          << "n=" << n << " s=" << s;
       if (n >= 16) {
         const double aspect = (hi[s].y - lo[s].y) / (hi[s].x - lo[s].x);
         EXPECT_GT(aspect, 0.66) << "n=" << n;

@@ -27,11 +27,14 @@ GBuffer sphereOverPlaneGBuffer(const Camera& camera, const SpherePlane& shapes) 
       if (d.y != 0.0) {
         const double t = -eye.y / d.y;
         const glm::dvec3 q = eye + t * d;
-        if (t > 0 && std::abs(q.x) <= shapes.groundHalfSize && std::abs(q.z) <= shapes.groundHalfSize) tGround = t;
+        if (t > 0 && std::abs(q.x) <= shapes.groundHalfSize &&
+            std::abs(q.z) <= shapes.groundHalfSize)
+          tGround = t;
       }
       double tSphere = kInf;
       const glm::dvec3 oc = eye - shapes.centre;
-      const double a = glm::dot(d, d), b = glm::dot(d, oc), c = glm::dot(oc, oc) - shapes.radius * shapes.radius;
+      const double a = glm::dot(d, d), b = glm::dot(d, oc),
+                   c = glm::dot(oc, oc) - shapes.radius * shapes.radius;
       const double disc = b * b - a * c;
       if (disc >= 0) {
         const double t = (-b - std::sqrt(disc)) / a;

@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "base/error.h"
-#include "raytrace/ray_scene.h"
 #include "measure/sampling.h"
+#include "raytrace/ray_scene.h"
 
 namespace aof::measure {
 
@@ -22,7 +22,8 @@ bool bakedOccludersUndeclared(const Scene& scene, const TruthOptions& options) {
 
 void checkObjectsNamed(const Scene& scene, const TruthOptions& options) {
   for (const std::string& name : options.objects)
-    if (scene.findNode(name) < 0) throw Error(scene.displayName() + ": --object: no node named '" + name + "'");
+    if (scene.findNode(name) < 0)
+      throw Error(scene.displayName() + ": --object: no node named '" + name + "'");
 }
 
 TriangleMesh occluderGeometry(const Scene& scene, const TruthOptions& options) {
@@ -46,7 +47,8 @@ TriangleMesh occluderGeometry(const Scene& scene, const TruthOptions& options) {
   // Unused vertices stay: the ray tracer only reads the vertices the indices name.
   std::vector<uint32_t> kept;
   for (size_t t = 0; t < world.triangleCount(); ++t)
-    if (baked[nodeOfTriangle[t]]) kept.insert(kept.end(), &world.indices[3 * t], &world.indices[3 * t + 3]);
+    if (baked[nodeOfTriangle[t]])
+      kept.insert(kept.end(), &world.indices[3 * t], &world.indices[3 * t + 3]);
   world.indices = std::move(kept);
   return world;
 }
@@ -91,8 +93,9 @@ class Tracer {
       hits += occluders_.occluded(origin, glm::vec3(w), tnear, tfar);
     }
     const double occluded = static_cast<double>(hits) / static_cast<double>(rays_);
-    return {static_cast<float>(1.0 - occluded), 1.0f,
-            static_cast<float>(std::sqrt(occluded * (1.0 - occluded) / static_cast<double>(rays_)))};
+    return {
+        static_cast<float>(1.0 - occluded), 1.0f,
+        static_cast<float>(std::sqrt(occluded * (1.0 - occluded) / static_cast<double>(rays_)))};
   }
 
  private:
@@ -106,7 +109,8 @@ class Tracer {
 
 void checkGBuffer(const GBuffer& g) {
   if (g.width() < 1 || g.height() < 1) throw Error("G-buffer: empty image");
-  if (g.depth.size() != g.pixels() || g.normal.size() != g.pixels() || g.objectId.size() != g.pixels())
+  if (g.depth.size() != g.pixels() || g.normal.size() != g.pixels() ||
+      g.objectId.size() != g.pixels())
     throw Error("G-buffer: channel sizes do not match its " + std::to_string(g.width()) + "x" +
                 std::to_string(g.height()) + " image");
 }
@@ -127,7 +131,8 @@ AoImage computeTruth(const Scene& scene, const GBuffer& gbuffer, const TruthOpti
   image.valid.assign(gbuffer.pixels(), 0.0f);
   image.stdErr.assign(gbuffer.pixels(), 0.0f);
 
-  int threads = options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
+  int threads =
+      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::clamp(threads, 1, image.height);
   std::atomic<int> nextRow{0};
   auto work = [&] {

@@ -49,8 +49,8 @@ glm::dvec3 pointOf(const GBuffer& g, size_t i) {
   return g.worldPoint(static_cast<int>(i % g.width()), static_cast<int>(i / g.width()));
 }
 
-AoImage truth(int rays, TruthOptions::Occluders occluders = TruthOptions::Occluders::Baked, uint64_t seed = 1,
-              int threads = 0) {
+AoImage truth(int rays, TruthOptions::Occluders occluders = TruthOptions::Occluders::Baked,
+              uint64_t seed = 1, int threads = 0) {
   TruthOptions o;
   o.rays = rays;
   o.occluders = occluders;
@@ -115,8 +115,11 @@ TEST(Truth, NamedObjectsAreTheBakedOccluders) {
   const Scene& s = spherePlane().scene;
   // As `aofield bake --object Ground` bakes the ground alone, so the truth it is measured
   // against holds the ground alone.
-  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground"})).triangleCount(), 2u);
-  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground", "Sphere"})).triangleCount(),
+  EXPECT_EQ(
+      occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground"})).triangleCount(),
+      2u);
+  EXPECT_EQ(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Ground", "Sphere"}))
+                .triangleCount(),
             16130u);
   EXPECT_THROW(occluderGeometry(s, occluding(TruthOptions::Occluders::Baked, {"Lamp"})), Error);
 }
@@ -133,8 +136,8 @@ TEST(Truth, ASceneDeclaringNoFieldIsOccludedByEveryMesh) {
   ASSERT_NE(at, std::string::npos);
   text.replace(at, text.find('}', text.find('}', at) + 1) + 1 - at, "\"plain\": {}");
   ASSERT_EQ(text.find("aofield\""), std::string::npos);
-  const Scene plain =
-      Scene::loadFromMemory(std::as_bytes(std::span(text.data(), text.size())), "sphere_plane, no extras");
+  const Scene plain = Scene::loadFromMemory(std::as_bytes(std::span(text.data(), text.size())),
+                                            "sphere_plane, no extras");
   const TruthOptions baked = occluding(TruthOptions::Occluders::Baked);
   EXPECT_TRUE(bakedOccludersUndeclared(plain, baked));
   EXPECT_EQ(occluderGeometry(plain, baked).triangleCount(), 16130u);
@@ -152,15 +155,19 @@ TEST(Truth, GroundUnderSphereMatchesClosedForm) {
   ASSERT_GT(c.sphere.size(), 300u);
   const auto start = std::chrono::steady_clock::now();
   const AoImage t = truth(256);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const GroundErrors e = groundErrors(t, 256);
-  std::printf("256 rays: %zu ground pixels, MAE %.3g, RMS %.3g, mean binomial sigma %.3g, within 3 sigma %.4f; "
-              "%.2f M rays/s\n",
-              c.ground.size(), e.mae, e.rms, e.meanSigma, e.within3Sigma,
-              static_cast<double>(c.ground.size() + c.sphere.size()) * 256 / seconds * 1e-6);
+  std::printf(
+      "256 rays: %zu ground pixels, MAE %.3g, RMS %.3g, mean binomial sigma %.3g, within 3 sigma "
+      "%.4f; "
+      "%.2f M rays/s\n",
+      c.ground.size(), e.mae, e.rms, e.meanSigma, e.within3Sigma,
+      static_cast<double>(c.ground.size() + c.sphere.size()) * 256 / seconds * 1e-6);
   EXPECT_GE(e.within3Sigma, 0.99);
   // Independent samples would give E|error| = sqrt(2 / pi) sigma per pixel.
-  EXPECT_LT(e.mae, std::sqrt(2.0 / std::numbers::pi) * e.meanSigma + kTessellationBias) << e.meanSigma;
+  EXPECT_LT(e.mae, std::sqrt(2.0 / std::numbers::pi) * e.meanSigma + kTessellationBias)
+      << e.meanSigma;
   EXPECT_LT(e.rms, e.meanSigma);
   for (size_t i : c.ground) ASSERT_EQ(t.valid[i], 1.0f);
 }
@@ -182,8 +189,10 @@ TEST(Truth, TessellatedSphereBiasIsTiny) {
     maxAbs = std::max(maxAbs, std::abs(tess - exact));
     sumBias += tess - exact;
   }
-  std::printf("tessellation: relative occlusion error %.3g .. %.3g, max |error| %.3g, mean %.3g over %d pixels\n",
-              minRel, maxRel, maxAbs, sumBias / n, n);
+  std::printf(
+      "tessellation: relative occlusion error %.3g .. %.3g, max |error| %.3g, mean %.3g over %d "
+      "pixels\n",
+      minRel, maxRel, maxAbs, sumBias / n, n);
   EXPECT_LE(maxRel, 0.0);
   EXPECT_GT(minRel, -1e-3);
   EXPECT_LT(maxAbs, 2e-4);
@@ -194,8 +203,10 @@ TEST(Truth, ErrorFallsWithRays) {
   GroundErrors e[4];
   for (int k = 0; k < 4; ++k) {
     e[k] = groundErrors(truth(counts[k]), counts[k]);
-    std::printf("%5d rays: RMS error %.3g, MAE %.3g, mean binomial sigma %.3g, mean reported std err (o >= 0.1) %.3g\n",
-                counts[k], e[k].rms, e[k].mae, e[k].meanSigma, e[k].meanReportedStdErr);
+    std::printf(
+        "%5d rays: RMS error %.3g, MAE %.3g, mean binomial sigma %.3g, mean reported std err (o >= "
+        "0.1) %.3g\n",
+        counts[k], e[k].rms, e[k].mae, e[k].meanSigma, e[k].meanReportedStdErr);
   }
   // 1/sqrt(N) would give 2 per step; the RMS error includes the tessellation bias, 10x below
   // the error at 1024 rays.  The reported standard error sqrt(p (1 - p) / N) halves only
@@ -212,7 +223,8 @@ TEST(Truth, SameBytesAtAnyThreadCount) {
   const AoImage three = truth(64, TruthOptions::Occluders::Baked, 7, 3);
   ASSERT_EQ(one.ao.size(), three.ao.size());
   EXPECT_EQ(std::memcmp(one.ao.data(), three.ao.data(), one.ao.size() * sizeof(float)), 0);
-  EXPECT_EQ(std::memcmp(one.stdErr.data(), three.stdErr.data(), one.stdErr.size() * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(one.stdErr.data(), three.stdErr.data(), one.stdErr.size() * sizeof(float)),
+            0);
   EXPECT_EQ(one.valid, three.valid);
 
   const AoImage other = truth(64, TruthOptions::Occluders::Baked, 8, 3);
@@ -253,8 +265,9 @@ TEST(Truth, AllOccludersAddTheGround) {
       EXPECT_LT(all.ao[i], 0.5f) << "a point on the underside sees the ground";
     }
   }
-  std::printf("sphere with All: %zu pixels (%zu on the underside), %.4f within 3 sigma, max error %.3g\n",
-              c.sphere.size(), lowerHalf, static_cast<double>(within) / c.sphere.size(), maxErr);
+  std::printf(
+      "sphere with All: %zu pixels (%zu on the underside), %.4f within 3 sigma, max error %.3g\n",
+      c.sphere.size(), lowerHalf, static_cast<double>(within) / c.sphere.size(), maxErr);
   EXPECT_GT(lowerHalf, 10u);
   EXPECT_GE(static_cast<double>(within), 0.99 * c.sphere.size());
 }

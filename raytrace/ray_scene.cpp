@@ -11,13 +11,20 @@ namespace {
 
 std::string errorName(RTCError e) {
   switch (e) {
-    case RTC_ERROR_NONE: return "no error";
-    case RTC_ERROR_UNKNOWN: return "unknown error";
-    case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
-    case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
-    case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
-    case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
-    case RTC_ERROR_CANCELLED: return "cancelled";
+    case RTC_ERROR_NONE:
+      return "no error";
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
   }
   return "error " + std::to_string(static_cast<int>(e));
 }
@@ -35,7 +42,8 @@ struct GeometryRelease {
 
 RayScene::RayScene(const TriangleMesh& mesh) {
   device_.reset(rtcNewDevice(nullptr));
-  if (!device_) throw Error("Embree: cannot create a device: " + errorName(rtcGetDeviceError(nullptr)));
+  if (!device_)
+    throw Error("Embree: cannot create a device: " + errorName(rtcGetDeviceError(nullptr)));
   RTCDevice device = device_.get();
   scene_.reset(rtcNewScene(device));
   check(device, "cannot create a scene");
@@ -45,14 +53,15 @@ RayScene::RayScene(const TriangleMesh& mesh) {
   if (!mesh.empty()) {
     for (uint32_t i : mesh.indices)
       if (i >= mesh.positions.size()) throw Error("Embree: a triangle index is out of range");
-    std::unique_ptr<RTCGeometryTy, GeometryRelease> geometry(rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
+    std::unique_ptr<RTCGeometryTy, GeometryRelease> geometry(
+        rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE));
     check(device, "cannot create a triangle geometry");
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0,
-                                                                 RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                                 mesh.positions.size()));
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0,
-                                                                   RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-                                                                   mesh.triangleCount()));
+    auto* vertices = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                3 * sizeof(float), mesh.positions.size()));
+    auto* indices = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geometry.get(), RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), mesh.triangleCount()));
     check(device, "cannot allocate the geometry buffers");
     static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
     std::memcpy(vertices, mesh.positions.data(), mesh.positions.size() * sizeof(glm::vec3));
@@ -65,7 +74,8 @@ RayScene::RayScene(const TriangleMesh& mesh) {
   check(device, "cannot build the scene");
 }
 
-bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const {
+bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, float tnear,
+                        float tfar) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
@@ -86,7 +96,8 @@ bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, flo
   return ray.tfar == -std::numeric_limits<float>::infinity();  // Embree's mark for "hit"
 }
 
-RayScene::Hit RayScene::nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const {
+RayScene::Hit RayScene::nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear,
+                                float tfar) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -107,7 +118,8 @@ RayScene::Hit RayScene::nearest(const glm::vec3& origin, const glm::vec3& direct
   rtcIntersect1(scene_.get(), &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return Hit::None;
   // Embree's Ng = (v1 - v0) x (v2 - v0): the counter-clockwise (outward) normal.
-  const float facing = rh.hit.Ng_x * direction.x + rh.hit.Ng_y * direction.y + rh.hit.Ng_z * direction.z;
+  const float facing =
+      rh.hit.Ng_x * direction.x + rh.hit.Ng_y * direction.y + rh.hit.Ng_z * direction.z;
   return facing > 0.0f ? Hit::BackFace : Hit::FrontFace;
 }
 

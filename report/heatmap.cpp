@@ -12,7 +12,8 @@
 
 namespace aof::report {
 
-void writeErrorHeatmap(const AoImage& a, const AoImage& b, double scale, const std::filesystem::path& png) {
+void writeErrorHeatmap(const AoImage& a, const AoImage& b, double scale,
+                       const std::filesystem::path& png) {
   static constexpr std::array<std::array<double, 3>, 5> kRamp = {
       {{0, 0, 4}, {87, 16, 110}, {188, 55, 84}, {249, 142, 9}, {252, 255, 164}}};
   std::vector<unsigned char> rgb(static_cast<size_t>(a.width) * a.height * 3, 128);
@@ -22,7 +23,8 @@ void writeErrorHeatmap(const AoImage& a, const AoImage& b, double scale, const s
     const size_t k = std::min(static_cast<size_t>(t), kRamp.size() - 2);
     const double f = t - k;
     for (int c = 0; c < 3; ++c)
-      rgb[i * 3 + c] = static_cast<unsigned char>(std::lround(kRamp[k][c] * (1 - f) + kRamp[k + 1][c] * f));
+      rgb[i * 3 + c] =
+          static_cast<unsigned char>(std::lround(kRamp[k][c] * (1 - f) + kRamp[k + 1][c] * f));
   }
   std::vector<std::byte> out;
   auto append = [](void* ctx, void* data, int size) {

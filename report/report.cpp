@@ -22,7 +22,9 @@ namespace aof::report {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double secondsSince(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct BakeConfig {
   double resScale;
@@ -34,7 +36,8 @@ struct BakeConfig {
   double refineTolerance = 0.0;
   std::string id() const {
     char b[160];
-    int n = std::snprintf(b, sizeof b, "res%.2f_cube%d_%s", resScale, cube, std::string(toString(boundary)).c_str());
+    int n = std::snprintf(b, sizeof b, "res%.2f_cube%d_%s", resScale, cube,
+                          std::string(toString(boundary)).c_str());
     if (method != bake::Method::Raster)
       n += std::snprintf(b + n, sizeof b - n, "_%s", std::string(bake::toString(method)).c_str());
     else if (lodErrorTexels != 0.5)
@@ -67,7 +70,7 @@ struct Row {
   apply::ApplySettings settings;
   double bakeSeconds = 0, applyMs = 0, bytesPerField = 0;
   double voxels = 0;
-  double simulatedMs = std::nan("");  // engines that simulate a target (spu: PS3 ms)
+  double simulatedMs = std::nan("");           // engines that simulate a target (spu: PS3 ms)
   double maxDiffFromReference = std::nan("");  // for engines other than the reference
   measure::ImageStats all, self, other;
 };
@@ -93,8 +96,8 @@ Camera defaultCamera(const Scene& scene, glm::ivec2 size) {
   std::ostringstream spec;
   spec.precision(17);
   const glm::dvec3 eye = c + glm::normalize(glm::dvec3(0.6, 0.8, 1.0)) * (2.2 * r);
-  spec << "eye=" << eye.x << "," << eye.y << "," << eye.z << ";target=" << c.x << "," << c.y << "," << c.z
-       << ";up=0,1,0;fov=50";
+  spec << "eye=" << eye.x << "," << eye.y << "," << eye.z << ";target=" << c.x << "," << c.y << ","
+       << c.z << ";up=0,1,0;fov=50";
   return resolveCamera(scene, spec.str(), size.x, size.y);
 }
 
@@ -134,21 +137,26 @@ class Sweep {
     for (const BakedSet& set : sets_) {
       const bool isDefault = set.config.id() == defaultConfig_.id();
       if (set.config.isMethodStudy()) {  // error against bake time: one model, format and engine
-        for (const View& v : views_) rows_.push_back(measure("method", set, v, apply::ApplySettings{}, engines[0], *ctx));
+        for (const View& v : views_)
+          rows_.push_back(measure("method", set, v, apply::ApplySettings{}, engines[0], *ctx));
         continue;
       }
       for (const View& v : views_)
         for (OcclusionModel model : {OcclusionModel::Cap, OcclusionModel::Cone})
           for (apply::FieldFormat format : {apply::FieldFormat::Rgba8, apply::FieldFormat::Float})
             for (const EngineFactory& e : engines) {
-              if (set.config.boundary != Boundary::Fade && (model != OcclusionModel::Cap || e.name != "reference"))
+              if (set.config.boundary != Boundary::Fade &&
+                  (model != OcclusionModel::Cap || e.name != "reference"))
                 continue;  // the boundary comparison needs one model and one engine
-              if (!isDefault && e.name != "reference" && format != apply::FieldFormat::Rgba8) continue;
-              if (e.name != "reference" && e.name != "gl" && format != apply::FieldFormat::Rgba8) continue;
+              if (!isDefault && e.name != "reference" && format != apply::FieldFormat::Rgba8)
+                continue;
+              if (e.name != "reference" && e.name != "gl" && format != apply::FieldFormat::Rgba8)
+                continue;
               apply::ApplySettings s;
               s.model = model;
               s.format = format;
-              rows_.push_back(measure(set.config.boundary == Boundary::Fade ? "sweep" : "boundary", set, v, s, e, *ctx));
+              rows_.push_back(measure(set.config.boundary == Boundary::Fade ? "sweep" : "boundary",
+                                      set, v, s, e, *ctx));
             }
       if (isDefault) {
         for (double offset : {0.0, 0.25, 0.5, 1.0})
@@ -157,7 +165,8 @@ class Sweep {
             apply::ApplySettings s;
             s.normalOffset = offset;
             s.offsetScope = scope;
-            for (const View& v : views_) rows_.push_back(measure("offset", set, v, s, engines[0], *ctx));
+            for (const View& v : views_)
+              rows_.push_back(measure("offset", set, v, s, engines[0], *ctx));
           }
       }
     }
@@ -173,7 +182,8 @@ class Sweep {
     std::vector<std::pair<std::string, Camera>> cameras;
     for (size_t i = 0; i < scene_.cameras().size(); ++i)
       if (scene_.cameras()[i].node >= 0)
-        cameras.emplace_back(scene_.cameras()[i].name, resolveCamera(scene_, std::to_string(i), o_.size.x, o_.size.y));
+        cameras.emplace_back(scene_.cameras()[i].name,
+                             resolveCamera(scene_, std::to_string(i), o_.size.x, o_.size.y));
     if (cameras.empty()) cameras.emplace_back("auto", defaultCamera(scene_, o_.size));
     if (o_.quick && cameras.size() > 1) cameras.resize(1);
     std::vector<uint8_t> fieldedNode(scene_.nodes().size(), 0);
@@ -192,7 +202,8 @@ class Sweep {
       truthSeconds_ += secondsSince(start);
       v.selfPixel.resize(v.gbuffer.pixels());
       for (size_t i = 0; i < v.gbuffer.pixels(); ++i)
-        v.selfPixel[i] = v.gbuffer.objectId[i] < fieldedNode.size() && fieldedNode[v.gbuffer.objectId[i]];
+        v.selfPixel[i] =
+            v.gbuffer.objectId[i] < fieldedNode.size() && fieldedNode[v.gbuffer.objectId[i]];
       views_.push_back(std::move(v));
     }
   }
@@ -215,11 +226,13 @@ class Sweep {
     set.bakeSeconds = secondsSince(start);
     set.voxels = summary.voxels;
     if (summary.entries.empty())
-      throw Error(scene_.displayName() + ": no node carries extras.aofield or extras.aodecal; nothing to report");
+      throw Error(scene_.displayName() +
+                  ": no node carries extras.aofield or extras.aodecal; nothing to report");
     size_t fields = 0;
     for (const ManifestEntry& e : summary.entries) {
       if (e.kind != "field") continue;  // decals have their own section
-      set.rgba8Bytes += static_cast<double>(std::filesystem::file_size(set.dir / e.files.at("runtime")));
+      set.rgba8Bytes +=
+          static_cast<double>(std::filesystem::file_size(set.dir / e.files.at("runtime")));
       const auto& r = e.settings.at("res");
       set.floatBytes += 16.0 * r[0].get<double>() * r[1].get<double>() * r[2].get<double>();
       ++fields;
@@ -229,8 +242,8 @@ class Sweep {
     return set;
   }
 
-  Row measure(const std::string& section, const BakedSet& set, const View& v, const apply::ApplySettings& s,
-              const EngineFactory& e, gl::Context& ctx) {
+  Row measure(const std::string& section, const BakedSet& set, const View& v,
+              const apply::ApplySettings& s, const EngineFactory& e, gl::Context& ctx) {
     Row r;
     r.section = section;
     r.camera = v.camera;
@@ -256,13 +269,15 @@ class Sweep {
     if (e.name != "reference") {
       auto reference = apply::makeReferenceEngine();
       reference->prepare(v.gbuffer, fields, s);
-      r.maxDiffFromReference = measure::compare(ao, reference->run(), measure::CompareOptions{}).max;
+      r.maxDiffFromReference =
+          measure::compare(ao, reference->run(), measure::CompareOptions{}).max;
     }
     measure::CompareOptions c;
     c.occludedBelow = 0.999;
     r.all = measure::compare(ao, v.truth, c);
     r.self = measure::compare(masked(ao, v.selfPixel, true), masked(v.truth, v.selfPixel, true), c);
-    r.other = measure::compare(masked(ao, v.selfPixel, false), masked(v.truth, v.selfPixel, false), c);
+    r.other =
+        measure::compare(masked(ao, v.selfPixel, false), masked(v.truth, v.selfPixel, false), c);
     return r;
   }
 
@@ -294,16 +309,19 @@ class Sweep {
 
   void writeCsv() {
     std::ostringstream out;
-    out << "section,camera,engine,res_scale,cube,boundary,model,format,normal_offset,offset_scope,bake_s,apply_ms,"
-           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other,simulated_ms,max_diff_reference,method,"
+    out << "section,camera,engine,res_scale,cube,boundary,model,format,normal_offset,offset_scope,"
+           "bake_s,apply_ms,"
+           "bytes_per_field,mae,rmse,bias,p99,max,count,mae_self,mae_other,simulated_ms,max_diff_"
+           "reference,method,"
            "lod_error,refine,voxels\n";
     for (const Row& r : rows_) {
-      out << r.section << "," << r.camera << "," << r.engine << "," << r.config.resScale << "," << r.config.cube << ","
-          << toString(r.config.boundary) << "," << apply::toString(r.settings.model) << ","
-          << apply::toString(r.settings.format) << "," << r.settings.normalOffset << ","
-          << apply::toString(r.settings.offsetScope) << "," << fmt(r.bakeSeconds, 3) << "," << fmt(r.applyMs, 3) << ","
-          << fmt(r.bytesPerField, 0) << "," << fmt(r.all.mae, 5) << "," << fmt(r.all.rmse, 5) << ","
-          << fmt(r.all.bias, 5) << "," << fmt(r.all.p99, 5) << "," << fmt(r.all.max, 5) << "," << r.all.count << ","
+      out << r.section << "," << r.camera << "," << r.engine << "," << r.config.resScale << ","
+          << r.config.cube << "," << toString(r.config.boundary) << ","
+          << apply::toString(r.settings.model) << "," << apply::toString(r.settings.format) << ","
+          << r.settings.normalOffset << "," << apply::toString(r.settings.offsetScope) << ","
+          << fmt(r.bakeSeconds, 3) << "," << fmt(r.applyMs, 3) << "," << fmt(r.bytesPerField, 0)
+          << "," << fmt(r.all.mae, 5) << "," << fmt(r.all.rmse, 5) << "," << fmt(r.all.bias, 5)
+          << "," << fmt(r.all.p99, 5) << "," << fmt(r.all.max, 5) << "," << r.all.count << ","
           << fmt(r.self.mae, 5) << "," << fmt(r.other.mae, 5) << "," << fmt(r.simulatedMs, 4) << ","
           << fmt(r.maxDiffFromReference, 5) << "," << bake::toString(r.config.method) << ","
           << r.config.lodErrorTexels << "," << r.config.refineTolerance << "," << r.voxels << "\n";
@@ -314,72 +332,95 @@ class Sweep {
   void writeMarkdown() {
     std::ostringstream md;
     md << "# AO field report: " << scene_.displayName() << "\n\n";
-    md << "Truth: Embree, " << o_.rays << " cosine-weighted rays per pixel, occluders = the fielded objects ("
-       << fmt(truthSeconds_, 1) << " s for " << views_.size() << " camera(s)). Images " << o_.size.x << "x"
-       << o_.size.y << ". GL: " << glDescription_ << ".\n";
-    md << "Errors are against truth over pixels where either image is below 0.999 (MAE, RMSE, bias = mean of "
-          "field - truth, p99 and max of |error|); `self` = pixels on fielded objects, `other` = the rest.\n\n";
-    md << "Defaults: cap model, RGBA8 fields, normal offset 0.5 voxel on the field's own pixels, fade boundary, "
+    md << "Truth: Embree, " << o_.rays
+       << " cosine-weighted rays per pixel, occluders = the fielded objects ("
+       << fmt(truthSeconds_, 1) << " s for " << views_.size() << " camera(s)). Images " << o_.size.x
+       << "x" << o_.size.y << ". GL: " << glDescription_ << ".\n";
+    md << "Errors are against truth over pixels where either image is below 0.999 (MAE, RMSE, bias "
+          "= mean of "
+          "field - truth, p99 and max of |error|); `self` = pixels on fielded objects, `other` = "
+          "the rest.\n\n";
+    md << "Defaults: cap model, RGBA8 fields, normal offset 0.5 voxel on the field's own pixels, "
+          "fade boundary, "
           "cube 32, authored resolution.\n\n";
     md << "## Sweep: resolution, cubemap, model, format, engine\n\n";
-    md << "| camera | res scale | cube | model | format | engine | bake s | apply ms | bytes/field | MAE | RMSE | bias | "
-          "p99 | max | MAE self | MAE other |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md << "| camera | res scale | cube | model | format | engine | bake s | apply ms | bytes/field "
+          "| MAE | RMSE | bias | "
+          "p99 | max | MAE self | MAE other "
+          "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)
       if (r.section == "sweep")
         md << "| " << r.camera << " | " << r.config.resScale << " | " << r.config.cube << " | "
-           << apply::toString(r.settings.model) << " | " << apply::toString(r.settings.format) << " | " << r.engine
-           << " | " << fmt(r.bakeSeconds, 2) << " | " << fmt(r.applyMs, 2) << " | " << fmt(r.bytesPerField, 0) << " | "
-           << fmt(r.all.mae) << " | " << fmt(r.all.rmse) << " | " << fmt(r.all.bias) << " | " << fmt(r.all.p99) << " | "
+           << apply::toString(r.settings.model) << " | " << apply::toString(r.settings.format)
+           << " | " << r.engine << " | " << fmt(r.bakeSeconds, 2) << " | " << fmt(r.applyMs, 2)
+           << " | " << fmt(r.bytesPerField, 0) << " | " << fmt(r.all.mae) << " | "
+           << fmt(r.all.rmse) << " | " << fmt(r.all.bias) << " | " << fmt(r.all.p99) << " | "
            << fmt(r.all.max) << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
     bool anySimulated = false;
     for (const Row& r : rows_) anySimulated |= std::isfinite(r.simulatedMs);
     if (anySimulated) {
       md << "\n## Simulated target time (spu: PS3 SPUs at 3.2 GHz, from the timing model)\n\n";
-      md << "Host ms is the median of 3 runs of the apply on this machine; max diff is the largest per-pixel "
+      md << "Host ms is the median of 3 runs of the apply on this machine; max diff is the largest "
+            "per-pixel "
             "difference from the reference engine.\n\n";
-      md << "| camera | res scale | cube | model | engine | simulated ms | host ms | max diff from reference | MAE | "
+      md << "| camera | res scale | cube | model | engine | simulated ms | host ms | max diff from "
+            "reference | MAE | "
             "MAE self | MAE other |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const Row& r : rows_)
         if (r.section == "sweep" && std::isfinite(r.simulatedMs))
           md << "| " << r.camera << " | " << r.config.resScale << " | " << r.config.cube << " | "
-             << apply::toString(r.settings.model) << " | " << r.engine << " | " << fmt(r.simulatedMs, 3) << " | "
-             << fmt(r.applyMs, 2) << " | " << fmt(r.maxDiffFromReference, 5) << " | " << fmt(r.all.mae) << " | "
+             << apply::toString(r.settings.model) << " | " << r.engine << " | "
+             << fmt(r.simulatedMs, 3) << " | " << fmt(r.applyMs, 2) << " | "
+             << fmt(r.maxDiffFromReference, 5) << " | " << fmt(r.all.mae) << " | "
              << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
     }
     md << "\n## Bake method and shortcuts: error against bake time (cap, RGBA8, reference)\n\n";
-    md << "At the default resolution and cube. raster is the default method (lod error 0.5 texels, no "
-          "refinement); naive renders six faces per voxel and reads every texel back; raycast casts one Embree "
+    md << "At the default resolution and cube. raster is the default method (lod error 0.5 texels, "
+          "no "
+          "refinement); naive renders six faces per voxel and reads every texel back; raycast "
+          "casts one Embree "
           "ray per cubemap texel centre; lod error and refine are the raster method's shortcuts "
-          "(`--lod-error`, `--refine`). Bake seconds include the decals, which every row bakes alike.\n\n";
-    md << "| camera | method | lod error | refine | bake s | voxels/s | MAE | RMSE | MAE self | MAE other |\n"
+          "(`--lod-error`, `--refine`). Bake seconds include the decals, which every row bakes "
+          "alike.\n\n";
+    md << "| camera | method | lod error | refine | bake s | voxels/s | MAE | RMSE | MAE self | "
+          "MAE other |\n"
           "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)
-      if ((r.section == "method" || (r.section == "sweep" && r.config.id() == defaultConfig_.id() &&
-                                     r.engine == "reference" && r.settings.model == OcclusionModel::Cap &&
-                                     r.settings.format == apply::FieldFormat::Rgba8)))
+      if ((r.section == "method" ||
+           (r.section == "sweep" && r.config.id() == defaultConfig_.id() &&
+            r.engine == "reference" && r.settings.model == OcclusionModel::Cap &&
+            r.settings.format == apply::FieldFormat::Rgba8)))
         md << "| " << r.camera << " | " << bake::toString(r.config.method) << " | "
-           << (r.config.method == bake::Method::Raster ? fmt(r.config.lodErrorTexels, 2) : "-") << " | "
-           << (r.config.method == bake::Method::Raster ? fmt(r.config.refineTolerance, 3) : "-") << " | "
-           << fmt(r.bakeSeconds, 2) << " | "
-           << fmt(r.bakeSeconds > 0 ? r.voxels / r.bakeSeconds : 0.0, 0) << " | " << fmt(r.all.mae) << " | "
-           << fmt(r.all.rmse) << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " |\n";
+           << (r.config.method == bake::Method::Raster ? fmt(r.config.lodErrorTexels, 2) : "-")
+           << " | "
+           << (r.config.method == bake::Method::Raster ? fmt(r.config.refineTolerance, 3) : "-")
+           << " | " << fmt(r.bakeSeconds, 2) << " | "
+           << fmt(r.bakeSeconds > 0 ? r.voxels / r.bakeSeconds : 0.0, 0) << " | " << fmt(r.all.mae)
+           << " | " << fmt(r.all.rmse) << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae)
+           << " |\n";
     md << "\n## Normal offset (cap, RGBA8, reference, default bake)\n\n";
-    md << "| camera | offset (voxels) | applied to | MAE self | MAE other | MAE all |\n|---|---|---|---|---|---|\n";
+    md << "| camera | offset (voxels) | applied to | MAE self | MAE other | MAE all "
+          "|\n|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)
       if (r.section == "offset")
-        md << "| " << r.camera << " | " << r.settings.normalOffset << " | " << apply::toString(r.settings.offsetScope)
-           << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " | " << fmt(r.all.mae) << " |\n";
+        md << "| " << r.camera << " | " << r.settings.normalOffset << " | "
+           << apply::toString(r.settings.offsetScope) << " | " << fmt(r.self.mae) << " | "
+           << fmt(r.other.mae) << " | " << fmt(r.all.mae) << " |\n";
     md << "\n## Boundary treatment (cap, reference)\n\n";
-    md << "| camera | boundary | format | MAE self | MAE other | MAE all |\n|---|---|---|---|---|---|\n";
+    md << "| camera | boundary | format | MAE self | MAE other | MAE all "
+          "|\n|---|---|---|---|---|---|\n";
     for (const Row& r : rows_)
-      if ((r.section == "boundary" || (r.section == "sweep" && r.config.id() == defaultConfig_.id())) &&
+      if ((r.section == "boundary" ||
+           (r.section == "sweep" && r.config.id() == defaultConfig_.id())) &&
           r.engine == "reference" && r.settings.model == OcclusionModel::Cap)
-        md << "| " << r.camera << " | " << toString(r.config.boundary) << " | " << apply::toString(r.settings.format)
-           << " | " << fmt(r.self.mae) << " | " << fmt(r.other.mae) << " | " << fmt(r.all.mae) << " |\n";
+        md << "| " << r.camera << " | " << toString(r.config.boundary) << " | "
+           << apply::toString(r.settings.format) << " | " << fmt(r.self.mae) << " | "
+           << fmt(r.other.mae) << " | " << fmt(r.all.mae) << " |\n";
     if (!decals_.markdown.empty()) md << "\n" << decals_.markdown;
     md << "\n## Plots and images\n\n![error against bake time](error_vs_bake_time.png)\n"
           "![error against apply time](error_vs_apply_time.png)\n\n"
-          "Default settings, first camera: ![AO](ao.png) ![truth](truth.png) ![|error|, black 0 to white 0.1](error.png)\n";
+          "Default settings, first camera: ![AO](ao.png) ![truth](truth.png) ![|error|, black 0 to "
+          "white 0.1](error.png)\n";
     writeFileAtomically(o_.outDir / "report.md", md.str());
   }
 
@@ -403,6 +444,8 @@ class Sweep {
 
 }  // namespace
 
-void writeReport(const Scene& scene, const ReportOptions& options) { Sweep(scene, options).run(); }
+void writeReport(const Scene& scene, const ReportOptions& options) {
+  Sweep(scene, options).run();
+}
 
 }  // namespace aof::report

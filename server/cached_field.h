@@ -17,7 +17,7 @@ namespace aof::server {
 inline constexpr const char* kCachedStem = "field";
 
 struct CachedField {
-  std::string key;                            // bakeKey(): geometry + settings + format version + bake revision
+  std::string key;  // bakeKey(): geometry + settings + format version + bake revision
   std::map<std::string, std::string> files;   // role -> file name ("exr" -> "field.aofield.exr")
   std::map<std::string, std::string> sha256;  // file name -> SHA-256 of its bytes
   std::map<std::string, uint64_t> sizes;      // file name -> bytes

@@ -42,8 +42,9 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
     const std::vector<bake::DecalPlan> replannedDecals = bake::planDecals(scene, options);
     for (size_t i = 0; i < replannedDecals.size(); ++i)
       if (replannedDecals[i].stem != decals[i].stem)
-        throw Error("--shard: node '" + decals[i].name + "' would be written as " + replannedDecals[i].stem +
-                    " instead of " + decals[i].stem + " (its name clashes with another node's); rename one of them");
+        throw Error("--shard: node '" + decals[i].name + "' would be written as " +
+                    replannedDecals[i].stem + " instead of " + decals[i].stem +
+                    " (its name clashes with another node's); rename one of them");
   }
   bake::BakeSummary summary = bake::bakeScene(scene, options);
   Manifest m = Manifest::read(options.outDir / "manifest.json");

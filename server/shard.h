@@ -33,6 +33,8 @@ nlohmann::json shardJson(const Shard& shard, const std::vector<bake::ObjectPlan>
                          const std::vector<bake::DecalPlan>& decals = {});
 
 // Decals are cheap next to fields (one height-field draw each): shard 1 bakes all of them.
-inline bool shardBakesDecals(const Shard& shard) { return shard.index == 1; }
+inline bool shardBakesDecals(const Shard& shard) {
+  return shard.index == 1;
+}
 
 }  // namespace aof::server

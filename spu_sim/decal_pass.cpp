@@ -61,7 +61,6 @@ std::vector<DecalWindow> planDecalWindows(const TexelWindow& touched, std::uint3
   return out;
 }
 
-
 }  // namespace
 
 template <SpuMachine B>
@@ -122,8 +121,8 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
   // Culled again per block, as the fields are: a decal's kernels run only over the blocks that
   // may reach its region.
   if (!survivors.empty())
-    cullPerBlock(unrolled, segment, ls, tile, view, tableBytes, survivors, "decal block depth bounds",
-                 "decals");
+    cullPerBlock(unrolled, segment, ls, tile, view, tableBytes, survivors,
+                 "decal block depth bounds", "decals");
   summary.decalsSurvived = static_cast<std::uint32_t>(survivors.size());
   summary.lsPeak = ls.used();
   ls.release(start);

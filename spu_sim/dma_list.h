@@ -12,27 +12,34 @@
 
 namespace aof::spu {
 
-inline std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) { return (v + d - 1) / d; }
+inline std::uint32_t ceilDiv(std::uint32_t v, std::uint32_t d) {
+  return (v + d - 1) / d;
+}
 
-inline Ea highWord(Ea ea) { return ea & 0xFFFF'FFFF'0000'0000ull; }
-inline std::uint32_t lowWord(Ea ea) { return static_cast<std::uint32_t>(ea); }
+inline Ea highWord(Ea ea) {
+  return ea & 0xFFFF'FFFF'0000'0000ull;
+}
+inline std::uint32_t lowWord(Ea ea) {
+  return static_cast<std::uint32_t>(ea);
+}
 
 // Contiguous [ea, ea + bytes) (quadword aligned, a multiple of 16) in elements of <= 16 KiB.
 inline void appendChunks(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes) {
-    for (std::uint32_t done = 0; done < bytes;) {
-        const std::uint32_t size = std::min(bytes - done, kMaxDmaTransferBytes);
-        out.push_back({size, lowWord(ea + done)});
-        done += size;
-    }
+  for (std::uint32_t done = 0; done < bytes;) {
+    const std::uint32_t size = std::min(bytes - done, kMaxDmaTransferBytes);
+    out.push_back({size, lowWord(ea + done)});
+    done += size;
+  }
 }
 
 // Copies a list into its local-store buffer (where the MFC reads lists from), from element
 // firstElement on, and returns it there.
-inline std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer, std::uint32_t firstElement,
+inline std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer,
+                                                 std::uint32_t firstElement,
                                                  const std::vector<DmaListElement>& list) {
-    const std::span<DmaListElement> all = ls.span<DmaListElement>(buffer);
-    std::copy(list.begin(), list.end(), all.begin() + firstElement);
-    return all.subspan(firstElement, list.size());
+  const std::span<DmaListElement> all = ls.span<DmaListElement>(buffer);
+  std::copy(list.begin(), list.end(), all.begin() + firstElement);
+  return all.subspan(firstElement, list.size());
 }
 
 }  // namespace aof::spu

@@ -19,13 +19,13 @@
 namespace aof::spu {
 
 struct FrameMemory {
-    MainMemory memory;
-    FrameLayout layout;
-    std::vector<Ea> textureEa;          // per FieldSet field (every field is in memory)
-    std::vector<int> tableEntryOf;      // per FieldSet field: its table entry, or -1 (off screen)
-    std::vector<int> fieldOfEntry;      // per table entry: the FieldSet field
-    std::vector<std::string> entryNames;
-    ReceiverClasses classes;            // over the table entries
+  MainMemory memory;
+  FrameLayout layout;
+  std::vector<Ea> textureEa;      // per FieldSet field (every field is in memory)
+  std::vector<int> tableEntryOf;  // per FieldSet field: its table entry, or -1 (off screen)
+  std::vector<int> fieldOfEntry;  // per table entry: the FieldSet field
+  std::vector<std::string> entryNames;
+  ReceiverClasses classes;  // over the table entries
 };
 
 // Throws aof::Error for a field that is not RGBA8 and std::invalid_argument for a bad tile.
@@ -35,7 +35,8 @@ std::unique_ptr<FrameMemory> layOutFrame(const GBuffer& gbuffer, const apply::Fi
 // The cull record of a box given by its 8 camera-space corners: the corners, and the screen
 // rectangle of the pixels whose centre rays can meet it (the whole screen when a corner lies
 // behind the eye).  Fields and decals alike.
-FieldCullRecord screenCullRecord(const std::array<glm::dvec3, 8>& cameraCorners, const FrameLayout& layout);
+FieldCullRecord screenCullRecord(const std::array<glm::dvec3, 8>& cameraCorners,
+                                 const FrameLayout& layout);
 
 // Camera-space bounds culling at prepare: false when the field's box cannot touch any
 // pixel's view ray in front of the eye.

@@ -10,72 +10,78 @@ LocalStore::LocalStore(LocalStoreConfig config)
       reserve_(config.codeAndStackReserveBytes),
       used_(config.codeAndStackReserveBytes),
       highWater_(config.codeAndStackReserveBytes) {
-    if (capacity_ == 0 || capacity_ % sizeof(Line) != 0) {
-        throw std::invalid_argument("local store capacity must be a positive multiple of 128 bytes, got " +
-                                    std::to_string(capacity_));
-    }
-    if (reserve_ > capacity_) {
-        std::ostringstream message;
-        message << "local store overflow: code-and-stack reserve of " << reserve_ << " bytes exceeds the capacity of "
-                << capacity_ << " bytes";
-        throw LocalStoreOverflow(message.str());
-    }
-    storage_ = std::make_unique<Line[]>(capacity_ / sizeof(Line));
+  if (capacity_ == 0 || capacity_ % sizeof(Line) != 0) {
+    throw std::invalid_argument(
+        "local store capacity must be a positive multiple of 128 bytes, got " +
+        std::to_string(capacity_));
+  }
+  if (reserve_ > capacity_) {
+    std::ostringstream message;
+    message << "local store overflow: code-and-stack reserve of " << reserve_
+            << " bytes exceeds the capacity of " << capacity_ << " bytes";
+    throw LocalStoreOverflow(message.str());
+  }
+  storage_ = std::make_unique<Line[]>(capacity_ / sizeof(Line));
 }
 
 LsBuffer LocalStore::allocate(std::string name, std::size_t bytes, std::size_t align) {
-    if (align != 16 && align != 128) {
-        throw std::invalid_argument("local store buffer '" + name + "': alignment must be 16 or 128, got " +
-                                    std::to_string(align));
-    }
-    const std::uint64_t start = (std::uint64_t{used_} + align - 1) / align * align;
-    if (start > capacity_ || bytes > capacity_ - start) {
-        std::ostringstream message;
-        message << "local store overflow: buffer '" << name << "' of " << bytes << " bytes (align " << align
-                << ") does not fit: " << used_ << " bytes in use (including the " << reserve_
-                << "-byte code-and-stack reserve) of a capacity of " << capacity_ << " bytes";
-        throw LocalStoreOverflow(message.str());
-    }
-    used_ = static_cast<std::uint32_t>(start + bytes);
-    highWater_ = std::max(highWater_, used_);
-    return LsBuffer{static_cast<std::uint32_t>(start), static_cast<std::uint32_t>(bytes), std::move(name)};
+  if (align != 16 && align != 128) {
+    throw std::invalid_argument("local store buffer '" + name +
+                                "': alignment must be 16 or 128, got " + std::to_string(align));
+  }
+  const std::uint64_t start = (std::uint64_t{used_} + align - 1) / align * align;
+  if (start > capacity_ || bytes > capacity_ - start) {
+    std::ostringstream message;
+    message << "local store overflow: buffer '" << name << "' of " << bytes << " bytes (align "
+            << align << ") does not fit: " << used_ << " bytes in use (including the " << reserve_
+            << "-byte code-and-stack reserve) of a capacity of " << capacity_ << " bytes";
+    throw LocalStoreOverflow(message.str());
+  }
+  used_ = static_cast<std::uint32_t>(start + bytes);
+  highWater_ = std::max(highWater_, used_);
+  return LsBuffer{static_cast<std::uint32_t>(start), static_cast<std::uint32_t>(bytes),
+                  std::move(name)};
 }
 
-void LocalStore::reset() { used_ = reserve_; }
+void LocalStore::reset() {
+  used_ = reserve_;
+}
 
 void LocalStore::release(std::uint32_t mark) {
-    if (mark < reserve_ || mark > used_)
-        throw std::invalid_argument("local store release to " + std::to_string(mark) + " outside [" +
-                                    std::to_string(reserve_) + ", " + std::to_string(used_) + "]");
-    used_ = mark;
+  if (mark < reserve_ || mark > used_)
+    throw std::invalid_argument("local store release to " + std::to_string(mark) + " outside [" +
+                                std::to_string(reserve_) + ", " + std::to_string(used_) + "]");
+  used_ = mark;
 }
 
 bool LocalStore::holds(const LsBuffer& buffer) const {
-    return buffer.lsAddress >= reserve_ && std::uint64_t{buffer.lsAddress} + buffer.size <= used_;
+  return buffer.lsAddress >= reserve_ && std::uint64_t{buffer.lsAddress} + buffer.size <= used_;
 }
 
-void LocalStore::checkTypedView(const LsBuffer& buffer, std::size_t elementSize, std::size_t elementAlign) const {
-    if (!holds(buffer)) {
-        std::ostringstream message;
-        message << "local store buffer '" << buffer.name << "' [" << buffer.lsAddress << ", "
-                << std::uint64_t{buffer.lsAddress} + buffer.size << ") is not allocated in the current job (in use: ["
-                << reserve_ << ", " << used_ << "))";
-        throw std::out_of_range(message.str());
-    }
-    if (buffer.size % elementSize != 0 || buffer.lsAddress % elementAlign != 0) {
-        std::ostringstream message;
-        message << "local store buffer '" << buffer.name << "' of " << buffer.size
-                << " bytes is not a whole, aligned array of " << elementSize << "-byte elements";
-        throw std::invalid_argument(message.str());
-    }
+void LocalStore::checkTypedView(const LsBuffer& buffer, std::size_t elementSize,
+                                std::size_t elementAlign) const {
+  if (!holds(buffer)) {
+    std::ostringstream message;
+    message << "local store buffer '" << buffer.name << "' [" << buffer.lsAddress << ", "
+            << std::uint64_t{buffer.lsAddress} + buffer.size
+            << ") is not allocated in the current job (in use: [" << reserve_ << ", " << used_
+            << "))";
+    throw std::out_of_range(message.str());
+  }
+  if (buffer.size % elementSize != 0 || buffer.lsAddress % elementAlign != 0) {
+    std::ostringstream message;
+    message << "local store buffer '" << buffer.name << "' of " << buffer.size
+            << " bytes is not a whole, aligned array of " << elementSize << "-byte elements";
+    throw std::invalid_argument(message.str());
+  }
 }
 
 std::span<std::byte> LocalStore::bytesAt(std::uint32_t lsAddress, std::uint32_t size) {
-    if (std::uint64_t{lsAddress} + size > capacity_) {
-        throw std::out_of_range("local store range [" + std::to_string(lsAddress) + ", +" + std::to_string(size) +
-                                ") lies outside the local store");
-    }
-    return {base() + lsAddress, size};
+  if (std::uint64_t{lsAddress} + size > capacity_) {
+    throw std::out_of_range("local store range [" + std::to_string(lsAddress) + ", +" +
+                            std::to_string(size) + ") lies outside the local store");
+  }
+  return {base() + lsAddress, size};
 }
 
 }  // namespace aof::spu

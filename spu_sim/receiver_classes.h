@@ -11,18 +11,21 @@
 namespace aof::spu {
 
 struct ReceiverClasses {
-    std::vector<std::uint16_t> classOfNode;  // per scene node; ids past the end are class 0
-    struct Range {
-        std::uint32_t first = 1, last = 0;  // empty when first > last
-    };
-    std::vector<Range> ownRange;  // per field
+  std::vector<std::uint16_t> classOfNode;  // per scene node; ids past the end are class 0
+  struct Range {
+    std::uint32_t first = 1, last = 0;  // empty when first > last
+  };
+  std::vector<Range> ownRange;  // per field
 
-    std::uint16_t classOf(std::uint32_t node) const { return node < classOfNode.size() ? classOfNode[node] : 0; }
+  std::uint16_t classOf(std::uint32_t node) const {
+    return node < classOfNode.size() ? classOfNode[node] : 0;
+  }
 };
 
 // selfSets[f][node] != 0: node lies in field f's subtree. Subtrees of one tree are nested or
 // disjoint, which makes the ranges possible; sets that cannot be ranges throw
 // std::invalid_argument.
-ReceiverClasses receiverClasses(std::span<const std::vector<std::uint8_t>> selfSets, std::size_t nodeCount);
+ReceiverClasses receiverClasses(std::span<const std::vector<std::uint8_t>> selfSets,
+                                std::size_t nodeCount);
 
 }  // namespace aof::spu

@@ -20,48 +20,48 @@ inline constexpr std::uint32_t kMaxTextureListElements = 64;  // per texture pie
 // Where a frame lives in main memory and what every job knows about it: plain numbers a
 // job's parameter block would carry.
 struct FrameLayout {
-    std::uint32_t width = 0, height = 0;
-    std::uint32_t tile = 64;
-    Ea depthEa = 0, normalEa = 0, classEa = 0, aoEa = 0;
-    std::uint32_t depthPitch = 0, normalPitch = 0, classPitch = 0, aoPitch = 0;  // bytes per row
-    Ea cullTableEa = 0, evalTableEa = 0;
-    std::uint32_t fieldCount = 0;  // in the table
-    float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
-    FieldPassSettings settings;
-    // Normals and classes arrive with the depth, double-buffered (true), or only for a tile
-    // where a field survives culling (false).
-    bool prefetchNormals = true;
-    // Per job: 1 where some field's screen rectangle overlaps the tile, as the PPU bins them
-    // when it builds the job list; a job without one fetches nothing. Empty: every job culls.
-    std::vector<std::uint8_t> tileCandidates;
-    DecalLayout decals;  // the decal table (decal_table.h); tileCandidates leaves out its tiles
+  std::uint32_t width = 0, height = 0;
+  std::uint32_t tile = 64;
+  Ea depthEa = 0, normalEa = 0, classEa = 0, aoEa = 0;
+  std::uint32_t depthPitch = 0, normalPitch = 0, classPitch = 0, aoPitch = 0;  // bytes per row
+  Ea cullTableEa = 0, evalTableEa = 0;
+  std::uint32_t fieldCount = 0;  // in the table
+  float rayScaleX = 0, rayBiasX = 0, rayScaleY = 0, rayBiasY = 0;
+  FieldPassSettings settings;
+  // Normals and classes arrive with the depth, double-buffered (true), or only for a tile
+  // where a field survives culling (false).
+  bool prefetchNormals = true;
+  // Per job: 1 where some field's screen rectangle overlaps the tile, as the PPU bins them
+  // when it builds the job list; a job without one fetches nothing. Empty: every job culls.
+  std::vector<std::uint8_t> tileCandidates;
+  DecalLayout decals;  // the decal table (decal_table.h); tileCandidates leaves out its tiles
 
-    std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
-    std::uint32_t tilesY() const { return (height + tile - 1) / tile; }
-    std::uint32_t jobCount() const { return tilesX() * tilesY(); }
+  std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
+  std::uint32_t tilesY() const { return (height + tile - 1) / tile; }
+  std::uint32_t jobCount() const { return tilesX() * tilesY(); }
 };
 
 // What a job did, beyond its trace.
 struct TileJobSummary {
-    std::uint32_t x0 = 0, y0 = 0, width = 0, height = 0;
-    bool empty = false;              // no receiver: nothing culled, fetched or evaluated
-    bool noCandidates = false;       // no field's screen rectangle reaches it: nothing fetched
-    std::uint32_t fieldsTested = 0;  // table entries culled against the tile
-    std::uint32_t fieldsSurvived = 0;
-    std::uint32_t fieldsStreamed = 0;  // too large for the texture budget: fetched in windows
-    std::uint32_t texturePieces = 0;   // whole textures and windows fetched and evaluated
-    std::uint64_t textureBytes = 0;
-    std::uint64_t pixelFieldsEvaluated = 0;
-    std::uint32_t blocksTested = 0, blocksCulled = 0;  // field x culling-block tests  // lanes the
-                                                       // evaluate passes ran, over all pieces
-    std::uint32_t decalsSurvived = 0;   // decals culled in (decal_pass.h)
-    std::uint32_t decalsApplied = 0;    // of those, with a covered receiver: fetched and evaluated
-    std::uint32_t decalBlocksFetched = 0;
-    std::uint64_t decalBlockBytes = 0;  // DXT5 decal blocks fetched
-    std::uint64_t decalTableBytes = 0;  // decal cull table and evaluation records fetched
-    std::uint64_t decalCycles = 0;      // compute of the decal pass
-    std::uint64_t decalRectanglePixels = 0, decalPixelsEvaluated = 0;  // DecalPassSummary
-    std::uint32_t lsHighWater = 0;                     // reserve included
+  std::uint32_t x0 = 0, y0 = 0, width = 0, height = 0;
+  bool empty = false;              // no receiver: nothing culled, fetched or evaluated
+  bool noCandidates = false;       // no field's screen rectangle reaches it: nothing fetched
+  std::uint32_t fieldsTested = 0;  // table entries culled against the tile
+  std::uint32_t fieldsSurvived = 0;
+  std::uint32_t fieldsStreamed = 0;  // too large for the texture budget: fetched in windows
+  std::uint32_t texturePieces = 0;   // whole textures and windows fetched and evaluated
+  std::uint64_t textureBytes = 0;
+  std::uint64_t pixelFieldsEvaluated = 0;
+  std::uint32_t blocksTested = 0, blocksCulled = 0;  // field x culling-block tests  // lanes the
+                                                     // evaluate passes ran, over all pieces
+  std::uint32_t decalsSurvived = 0;                  // decals culled in (decal_pass.h)
+  std::uint32_t decalsApplied = 0;  // of those, with a covered receiver: fetched and evaluated
+  std::uint32_t decalBlocksFetched = 0;
+  std::uint64_t decalBlockBytes = 0;  // DXT5 decal blocks fetched
+  std::uint64_t decalTableBytes = 0;  // decal cull table and evaluation records fetched
+  std::uint64_t decalCycles = 0;      // compute of the decal pass
+  std::uint64_t decalRectanglePixels = 0, decalPixelsEvaluated = 0;  // DecalPassSummary
+  std::uint32_t lsHighWater = 0;                                     // reserve included
 };
 
 // Runs job `job` (tiles in row-major order) on `machine`. With the CountingMachine every
@@ -69,17 +69,19 @@ struct TileJobSummary {
 // (per table entry) only labels the trace. Throws LocalStoreOverflow when the job's buffers
 // do not fit, DmaError for a broken MFC rule.
 template <SpuMachine B>
-TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job, const KernelCosts* costs,
-                          std::span<const std::string> fieldNames);
+TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,
+                          const KernelCosts* costs, std::span<const std::string> fieldNames);
 
 // Windows covering the touched part of a texture, each at most budgetBytes and at most
 // kMaxTextureListElements DMA list elements. Throws LocalStoreOverflow when not even a
 // window of two rows by two slices fits.
-std::vector<TextureWindow> planTextureWindows(const FieldEvalRecord& field, const TouchedVoxels& touched,
+std::vector<TextureWindow> planTextureWindows(const FieldEvalRecord& field,
+                                              const TouchedVoxels& touched,
                                               std::uint32_t budgetBytes, const std::string& name);
 
 // The DMA list elements that bring window w of a texture at textureEa into the local store.
-std::vector<DmaListElement> textureWindowElements(const FieldEvalRecord& field, const TextureWindow& w, Ea textureEa);
+std::vector<DmaListElement> textureWindowElements(const FieldEvalRecord& field,
+                                                  const TextureWindow& w, Ea textureEa);
 
 // Elements covering [ea, ea + bytes) for a local-store range at the same address mod 16:
 // 1-, 2-, 4- and 8-byte pieces up to the first quadword boundary, quadwords in pieces of at

@@ -14,8 +14,8 @@
 namespace aof::spu::test {
 
 struct BakedScene {
-    Scene scene;
-    std::filesystem::path fields;
+  Scene scene;
+  std::filesystem::path fields;
 };
 
 // "street" (camera StreetView), "sphere_plane", "box_plane" (camera "0").
@@ -27,8 +27,8 @@ AoImage referenceAo(const GBuffer& g, const apply::FieldSet& fields, const apply
 
 // Largest |a - b| over the pixels both mark valid; counts where the valid masks differ.
 struct Difference {
-    double worst = 0;
-    std::size_t compared = 0, maskMismatches = 0;
+  double worst = 0;
+  std::size_t compared = 0, maskMismatches = 0;
 };
 Difference difference(const AoImage& a, const AoImage& b);
 
@@ -39,7 +39,7 @@ namespace aof::spu::test {
 // An RGBA8 field over `node` made without baking: the exact cone of a sphere of `radius` at
 // world `centre` (A = 1 - cos of its half-angle, axis towards it), A = 0 on the outer shell
 // as a fade bake leaves it. Any resolution, e.g. 64^3 = 1 MiB, more than a local store.
-apply::FieldInstance sphereConeField(const Scene& scene, const std::string& node, const Box& box, glm::ivec3 res,
-                                     const glm::dvec3& centre, double radius);
+apply::FieldInstance sphereConeField(const Scene& scene, const std::string& node, const Box& box,
+                                     glm::ivec3 res, const glm::dvec3& centre, double radius);
 
 }  // namespace aof::spu::test

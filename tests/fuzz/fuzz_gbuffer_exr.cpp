@@ -11,7 +11,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string& path = aof::fuzz::writeTemp("gbuffer", data, size);
   try {
     const aof::GBuffer g = aof::GBuffer::read(path);
-    if (g.depth.size() != g.pixels() || g.normal.size() != g.pixels() || g.objectId.size() != g.pixels())
+    if (g.depth.size() != g.pixels() || g.normal.size() != g.pixels() ||
+        g.objectId.size() != g.pixels())
       __builtin_trap();
     if (g.pixels() > 0) (void)g.worldPoint(g.width() - 1, g.height() - 1);
   } catch (const aof::Error&) {

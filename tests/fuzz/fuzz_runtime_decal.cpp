@@ -10,11 +10,13 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
-    const aof::RuntimeDecal d = aof::decodeRuntimeDecal(std::as_bytes(std::span(data, size)), "fuzz.aodecal");
+    const aof::RuntimeDecal d =
+        aof::decodeRuntimeDecal(std::as_bytes(std::span(data, size)), "fuzz.aodecal");
     const glm::ivec2 b = d.header.blocks;
     volatile uint8_t last = d.block(b.x - 1, b.y - 1)[15];  // ASan checks the read
     (void)last;
-    if (aof::decodeDecalTexels(d).size() != static_cast<size_t>(d.header.res.x) * d.header.res.y) __builtin_trap();
+    if (aof::decodeDecalTexels(d).size() != static_cast<size_t>(d.header.res.x) * d.header.res.y)
+      __builtin_trap();
     if (aof::encodeRuntimeDecal(d).size() != size) __builtin_trap();
   } catch (const aof::Error&) {
   }

@@ -9,7 +9,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
-    const aof::RuntimeField f = aof::decodeRuntimeField(std::as_bytes(std::span(data, size)), "fuzz.aofield");
+    const aof::RuntimeField f =
+        aof::decodeRuntimeField(std::as_bytes(std::span(data, size)), "fuzz.aofield");
     const glm::ivec3 r = f.header.res;
     // The last texel's last byte must be in bounds (ASan checks the read).
     volatile uint8_t last = f.texel(r.x - 1, r.y - 1, r.z - 1)[3];

@@ -13,7 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const auto bytes = std::as_bytes(std::span(data, size));
   try {
     // A base directory that does not exist: relative URIs resolve to nothing.
-    const aof::Scene scene = aof::Scene::loadFromMemory(bytes, "fuzz.gltf", "/nonexistent/aofield-fuzz");
+    const aof::Scene scene =
+        aof::Scene::loadFromMemory(bytes, "fuzz.gltf", "/nonexistent/aofield-fuzz");
     const aof::TriangleMesh world = scene.worldGeometry();
     for (uint32_t i : world.indices)
       if (i >= world.positions.size()) __builtin_trap();  // the loader promised valid indices

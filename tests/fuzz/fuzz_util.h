@@ -16,8 +16,8 @@ namespace aof::fuzz {
 inline const std::string& tempPath(const char* tag) {
   static const std::string path = [&] {
     const char* dir = std::getenv("TMPDIR");
-    return std::string(dir && *dir ? dir : "/tmp") + "/aofield-fuzz-" + tag + "-" + std::to_string(getpid()) +
-           ".exr";
+    return std::string(dir && *dir ? dir : "/tmp") + "/aofield-fuzz-" + tag + "-" +
+           std::to_string(getpid()) + ".exr";
   }();
   return path;
 }

@@ -33,7 +33,10 @@ struct Baked {
 };
 
 Baked bakeExtreme(const std::string& name, Boundary boundary = Boundary::Fade, int cube = kCube) {
-  Baked b{Scene::load(kExtreme / (name + ".gltf")), std::filesystem::temp_directory_path() / ("aof_stability_" + name), {}, {}};
+  Baked b{Scene::load(kExtreme / (name + ".gltf")),
+          std::filesystem::temp_directory_path() / ("aof_stability_" + name),
+          {},
+          {}};
   std::filesystem::remove_all(b.dir);
   bake::BakeOptions o;
   o.outDir = b.dir;
@@ -52,10 +55,12 @@ void expectSane(const FieldVolume& f, const std::string& what) {
   ASSERT_EQ(f.voxels.size(), f.voxelCount()) << what;
   for (size_t i = 0; i < f.voxels.size(); ++i) {
     const glm::vec4& v = f.voxels[i];
-    ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) << what << " voxel " << i;
+    ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z))
+        << what << " voxel " << i;
     ASSERT_TRUE(v.w >= 0.0f && v.w <= 1.0f) << what << " voxel " << i << " A " << v.w;
     const float len = glm::length(glm::vec3(v));
-    ASSERT_TRUE(len < 1e-6f || std::abs(len - 1.0f) < 1e-3f) << what << " voxel " << i << " |axis| " << len;
+    ASSERT_TRUE(len < 1e-6f || std::abs(len - 1.0f) < 1e-3f)
+        << what << " voxel " << i << " |axis| " << len;
   }
 }
 
@@ -84,15 +89,17 @@ TEST(StabilityBake, VoxelCentresOnFacesEdgesVerticesAndInside) {
     for (int y = 0; y < 5; ++y)
       for (int x = 0; x < 5; ++x) {
         const glm::dvec3 c = on.field.voxelCenter(x, y, z);
-        const int onAxes = (std::abs(std::abs(c.x) - 1) < 1e-9) + (std::abs(std::abs(c.y) - 1) < 1e-9) +
+        const int onAxes = (std::abs(std::abs(c.x) - 1) < 1e-9) +
+                           (std::abs(std::abs(c.y) - 1) < 1e-9) +
                            (std::abs(std::abs(c.z) - 1) < 1e-9);
-        if (onAxes == 0 || std::max({std::abs(c.x), std::abs(c.y), std::abs(c.z)}) > 1 + 1e-9) continue;
+        if (onAxes == 0 || std::max({std::abs(c.x), std::abs(c.y), std::abs(c.z)}) > 1 + 1e-9)
+          continue;
         ++onSurface;
         const size_t i = on.field.index(x, y, z);
         const double a = on.field.voxels[i].w;
         if (std::getenv("AOF_DEBUG"))
-          std::printf("  (%g,%g,%g) on %.3f shrunk %.3f grown %.3f\n", c.x, c.y, c.z, a, in.field.voxels[i].w,
-                      out.field.voxels[i].w);
+          std::printf("  (%g,%g,%g) on %.3f shrunk %.3f grown %.3f\n", c.x, c.y, c.z, a,
+                      in.field.voxels[i].w, out.field.voxels[i].w);
         // On the surface the voxel counts as outside: the limit from outside, i.e. the box
         // shrunk by 1e-3, and the closed form: a face covers 1/2 of the sphere (A = 1), an
         // edge 1/4 (A = 0.5), a vertex 1/8 (A = 0.25).
@@ -100,8 +107,11 @@ TEST(StabilityBake, VoxelCentresOnFacesEdgesVerticesAndInside) {
         worstClosedForm = std::max(worstClosedForm, std::abs(a - std::ldexp(1.0, 1 - onAxes)));
       }
   const glm::vec4 centre = on.field.voxels[on.field.index(2, 2, 2)];
-  std::printf("closed box: %d centres on faces/edges/vertices: worst |A - outside limit| %.4f, |A - closed form| "
-              "%.4f; the centre voxel (inside, fixed up) A %.3f\n", onSurface, worst, worstClosedForm, centre.w);
+  std::printf(
+      "closed box: %d centres on faces/edges/vertices: worst |A - outside limit| %.4f, |A - closed "
+      "form| "
+      "%.4f; the centre voxel (inside, fixed up) A %.3f\n",
+      onSurface, worst, worstClosedForm, centre.w);
   EXPECT_EQ(onSurface, 26);
   EXPECT_LT(worst, 0.02);
   EXPECT_LT(worstClosedForm, 0.02);
@@ -116,7 +126,8 @@ TEST(StabilityBake, BrokenMeshesBakeFiniteFields) {
     std::printf("%s: max |A - closed box| %.4f\n", name, maxADifference(b.field, reference.field));
   }
   // Degenerate (zero-area, repeated-index) and duplicate triangles add nothing.
-  EXPECT_LT(maxADifference(bakeExtreme("degenerate_box", Boundary::None).field, reference.field), 1e-3);
+  EXPECT_LT(maxADifference(bakeExtreme("degenerate_box", Boundary::None).field, reference.field),
+            1e-3);
   // Reversed winding everywhere: glTF's winding says where inside is, so the inverted box is
   // a room seen from outside.  Every voxel outside or on it matches the correct box; the one
   // inside is not fixed up (a room's inside is fully enclosed: A = 1).
@@ -125,9 +136,13 @@ TEST(StabilityBake, BrokenMeshesBakeFiniteFields) {
   const size_t inside = reference.field.index(2, 2, 2);
   double worst = 0;
   for (size_t i = 0; i < inverted.field.voxels.size(); ++i)
-    if (i != inside) worst = std::max(worst, static_cast<double>(std::abs(inverted.field.voxels[i].w - reference.field.voxels[i].w)));
-  std::printf("inverted_box: max |A - closed box| %.4f outside and on the box; inside A %.3f (closed box %.3f)\n", worst,
-              inverted.field.voxels[inside].w, reference.field.voxels[inside].w);
+    if (i != inside)
+      worst = std::max(worst, static_cast<double>(std::abs(inverted.field.voxels[i].w -
+                                                           reference.field.voxels[i].w)));
+  std::printf(
+      "inverted_box: max |A - closed box| %.4f outside and on the box; inside A %.3f (closed box "
+      "%.3f)\n",
+      worst, inverted.field.voxels[inside].w, reference.field.voxels[inside].w);
   EXPECT_LT(worst, 0.02);
   EXPECT_GT(inverted.field.voxels[inside].w, 0.98f);
 }
@@ -140,7 +155,7 @@ TEST(StabilityBake, MirroredNodeMatchesMirroredGeometry) {
   double axis = 0;
   for (size_t i = 0; i < mirrored.field.voxels.size(); ++i)
     axis = std::max(axis, static_cast<double>(glm::length(glm::vec3(mirrored.field.voxels[i]) -
-                                                           glm::vec3(reference.field.voxels[i]))));
+                                                          glm::vec3(reference.field.voxels[i]))));
   std::printf("mirrored node vs mirrored positions: max |dA| %.2e, max |d axis| %.2e\n", d, axis);
   EXPECT_LT(d, 1e-3);
   EXPECT_LT(axis, 1e-2);
@@ -153,7 +168,8 @@ TEST(StabilityBake, AnObjectThatOccludesNothingWithTheMaxRemap) {
   // triangle (A 0.0016 at cube 16, under one centre texel's 0.0025): bounded, and the max
   // remap (A - m) / (1 - m) stays finite.
   const double texelA = (2.0 / kCube) * (2.0 / kCube) / (2 * std::numbers::pi);
-  std::printf("occludes nothing: shell max A %.5f (one centre texel %.5f)\n", b.field.shellMaxA, texelA);
+  std::printf("occludes nothing: shell max A %.5f (one centre texel %.5f)\n", b.field.shellMaxA,
+              texelA);
   EXPECT_LE(b.field.shellMaxA, texelA);
   for (const glm::vec4& v : b.field.voxels) EXPECT_LE(v.w, texelA);
 }
@@ -168,7 +184,8 @@ TEST(StabilityBake, OneVoxelThickSingleVoxelLargestAndTooFine) {
       }
       // The whole chain: the field applied to a G-buffer of the scene stays in [0, 1].
       auto ctx = gl::createContext(gl::Backend::Egl);
-      const GBuffer g = renderGBuffer(*ctx, b.scene, resolveCamera(b.scene, "eye=2,3,4;target=0,0,0;up=0,1,0;fov=60", 64, 36));
+      const GBuffer g = renderGBuffer(
+          *ctx, b.scene, resolveCamera(b.scene, "eye=2,3,4;target=0,0,0;up=0,1,0;fov=60", 64, 36));
       const apply::FieldSet set = apply::loadFieldSet(b.scene, b.dir, apply::FieldFormat::Rgba8);
       auto engine = apply::makeReferenceEngine();
       engine->prepare(g, set, apply::ApplySettings{});
@@ -196,7 +213,8 @@ double poleA(const glm::dvec3& c, double radius, double length, int axis) {  // 
     p[axis] = -0.5 * length + length * (k + 0.5) / n;
     const glm::dvec3 r = p - c;
     const double d = glm::length(r);
-    const double sinPhi = glm::length(glm::cross(r / d, glm::dvec3(axis == 0, axis == 1, axis == 2)));
+    const double sinPhi =
+        glm::length(glm::cross(r / d, glm::dvec3(axis == 0, axis == 1, axis == 2)));
     omega += 2 * radius * sinPhi * (length / n) / (d * d);
   }
   return omega / (2 * std::numbers::pi);
@@ -255,7 +273,8 @@ TEST(StabilityBake, ThinFeaturesUndersampledErrorIsBounded) {
       const Baked b = bakeExtreme(k.name, Boundary::None, cube);
       expectSane(b.field, k.name);
       const ThinError e = thinError(b.field, k.expected);
-      std::printf("%s, cube %d: A MAE %.4f, max %.4f (mean closed-form A %.4f)\n", k.name, cube, e.mae, e.max, e.meanA);
+      std::printf("%s, cube %d: A MAE %.4f, max %.4f (mean closed-form A %.4f)\n", k.name, cube,
+                  e.mae, e.max, e.meanA);
       EXPECT_LT(e.mae, k.maeBound) << k.name << " cube " << cube;
       if (cube == 16) {
         previous = e.mae;

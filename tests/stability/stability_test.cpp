@@ -12,8 +12,8 @@
 #include <numbers>
 #include <random>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "apply/engine.h"
 #include "apply/field_eval.h"
@@ -31,13 +31,16 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 const std::filesystem::path kFuzz = AOFIELD_SOURCE_DIR "/tests/fuzz";
 
-bool unitInterval(double v) { return std::isfinite(v) && v >= 0.0 && v <= 1.0; }
+bool unitInterval(double v) {
+  return std::isfinite(v) && v >= 0.0 && v <= 1.0;
+}
 
 // ---------------------------------------------------------------- the occlusion models
 
 TEST(StabilityOcclusion, FiniteAndBoundedOnEveryHostileInput) {
-  const double values[] = {kNaN, kInf, -kInf, -1e300, -2, -1 - 1e-12, -1, -1 + 1e-12, -0.5, -1e-300, 0, 1e-300,
-                           1e-12, 0.5, 1 - 1e-12, 1, 1 + 1e-12, 2, 1e300};
+  const double values[] = {kNaN,       kInf, -kInf,     -1e300, -2,     -1 - 1e-12, -1,
+                           -1 + 1e-12, -0.5, -1e-300,   0,      1e-300, 1e-12,      0.5,
+                           1 - 1e-12,  1,    1 + 1e-12, 2,      1e300};
   for (double A : values)
     for (double c : values)
       for (OcclusionModel m : {OcclusionModel::Cap, OcclusionModel::Cone})
@@ -47,7 +50,8 @@ TEST(StabilityOcclusion, FiniteAndBoundedOnEveryHostileInput) {
 TEST(StabilityOcclusion, CapMatchesClosedFormsAtTheStiffEnds) {
   // A = 1 (the whole hemisphere): (1 + cos b) / 2; the axis perpendicular to the normal
   // (cos b = 0) and opposite (cos b = -1) included.
-  for (double c = -1.0; c <= 1.0; c += 1.0 / 64) EXPECT_NEAR(capOcclusion(1.0, c), (1 + c) / 2, 1e-12) << c;
+  for (double c = -1.0; c <= 1.0; c += 1.0 / 64)
+    EXPECT_NEAR(capOcclusion(1.0, c), (1 + c) / 2, 1e-12) << c;
   EXPECT_NEAR(capOcclusion(1.0, 0.0), 0.5, 1e-12);
   EXPECT_EQ(capOcclusion(1.0, -1.0), 0.0);
   // Any cap below the horizon casts nothing; a cap on the normal casts sin^2 s.
@@ -71,8 +75,9 @@ TEST(StabilityOcclusion, ContinuousAcrossTheHorizonSeams) {
       if (i < n) worstA = std::max(worstA, std::abs(capOcclusion(A + 1.0 / n, c) - o));
       if (j < n) worstC = std::max(worstC, std::abs(capOcclusion(A, c + 2.0 / n) - o));
     }
-  std::printf("cap model: largest step %.5f per dA = %.4f, %.5f per dcosB = %.4f\n", worstA, 1.0 / n, worstC, 2.0 / n);
-  EXPECT_LT(worstA, 4.0 / n);  // |do/dA| <= 2 (sin^2 s = A (2 - A))
+  std::printf("cap model: largest step %.5f per dA = %.4f, %.5f per dcosB = %.4f\n", worstA,
+              1.0 / n, worstC, 2.0 / n);
+  EXPECT_LT(worstA, 4.0 / n);         // |do/dA| <= 2 (sin^2 s = A (2 - A))
   EXPECT_LT(worstC, 1.05 * 2.0 / n);  // |do/dcos b| <= sin^2 s <= 1
 }
 
@@ -101,10 +106,12 @@ apply::FieldInstance uniformField(glm::ivec3 res, std::array<uint8_t, 4> texel) 
 TEST(StabilityApply, HostileReceiversStayFiniteAndBounded) {
   // Axis +y, A = 1 (255): the stiffest cone.
   const apply::FieldInstance f = uniformField({3, 3, 3}, {128, 255, 128, 255});
-  const glm::dvec3 points[] = {{0, 0, 0}, {1, 0, 0}, {-1, -1, -1}, {1, 1, 1}, {1, 0.3, -1}, {std::nextafter(1.0, 2.0), 0, 0},
+  const glm::dvec3 points[] = {{0, 0, 0},    {1, 0, 0},    {-1, -1, -1},
+                               {1, 1, 1},    {1, 0.3, -1}, {std::nextafter(1.0, 2.0), 0, 0},
                                {kNaN, 0, 0}, {kInf, 0, 0}, {1e300, 0, 0}};
-  const glm::dvec3 normals[] = {{0, 1, 0}, {0, -1, 0}, {1, 0, 0}, {0, 0, 0}, {kNaN, 0, 0}, {kInf, 0, 0},
-                                {-kInf, kInf, 0}, {1e-300, 0, 0}, {1e300, 1e300, 0}, {0, 1, 1e-17}};
+  const glm::dvec3 normals[] = {{0, 1, 0},         {0, -1, 0},   {1, 0, 0},        {0, 0, 0},
+                                {kNaN, 0, 0},      {kInf, 0, 0}, {-kInf, kInf, 0}, {1e-300, 0, 0},
+                                {1e300, 1e300, 0}, {0, 1, 1e-17}};
   for (double offset : {0.0, 0.5})
     for (OcclusionModel m : {OcclusionModel::Cap, OcclusionModel::Cone})
       for (const glm::dvec3& p : points)
@@ -114,8 +121,8 @@ TEST(StabilityApply, HostileReceiversStayFiniteAndBounded) {
             s.model = m;
             s.normalOffset = offset;
             const double o = apply::fieldOcclusion(f, p, n, self, s);
-            EXPECT_TRUE(unitInterval(o)) << "p " << p.x << "," << p.y << "," << p.z << " n " << n.x << "," << n.y
-                                         << "," << n.z << " offset " << offset;
+            EXPECT_TRUE(unitInterval(o)) << "p " << p.x << "," << p.y << "," << p.z << " n " << n.x
+                                         << "," << n.y << "," << n.z << " offset " << offset;
           }
 }
 
@@ -128,8 +135,8 @@ TEST(StabilityApply, PointsExactlyOnTheBoxFacesEdgesAndCorners) {
   const glm::dvec3 n(0, 1, 0);
   const double inside = apply::fieldOcclusion(f, {0, 0, 0}, n, false, s);
   EXPECT_GT(inside, 0.5);
-  for (const glm::dvec3& p : {glm::dvec3(1, 0, 0), glm::dvec3(-1, 0.2, 0), glm::dvec3(1, 1, 0), glm::dvec3(1, -1, 1),
-                              glm::dvec3(-1, -1, -1)}) {
+  for (const glm::dvec3& p : {glm::dvec3(1, 0, 0), glm::dvec3(-1, 0.2, 0), glm::dvec3(1, 1, 0),
+                              glm::dvec3(1, -1, 1), glm::dvec3(-1, -1, -1)}) {
     EXPECT_NEAR(apply::fieldOcclusion(f, p, n, false, s), inside, 1e-12);
     EXPECT_NEAR(apply::fieldOcclusion(f, p * (1 - 1e-12), n, false, s), inside, 1e-12);
     EXPECT_EQ(apply::fieldOcclusion(f, p * (1 + 1e-12), n, false, s), 0.0);
@@ -143,14 +150,15 @@ TEST(StabilityApply, NormalsPerpendicularAndOppositeToTheAxis) {
   const double axisY = 255 / 255.0 * 2 - 1, axisX = 128 / 255.0 * 2 - 1;
   const double tilt = std::atan2(axisX, axisY);  // the RGBA8 axis is 0.22 degrees off +y
   // Perpendicular: half the hemisphere (A = 1 gives (1 + cos b) / 2).
-  const double perp = apply::fieldOcclusion(f, {0, 0, 0}, {std::cos(tilt), -std::sin(tilt), 0}, false, s);
+  const double perp =
+      apply::fieldOcclusion(f, {0, 0, 0}, {std::cos(tilt), -std::sin(tilt), 0}, false, s);
   EXPECT_NEAR(perp, 0.5, 1e-9);
   EXPECT_NEAR(apply::fieldOcclusion(f, {0, 0, 0}, {0, -1, 0}, false, s), 0.0, 1e-5);  // opposite
   EXPECT_NEAR(apply::fieldOcclusion(f, {0, 0, 0}, {0, 1, 0}, false, s), 1.0, 1e-5);   // along
   // Small turns of the normal about perpendicular give small changes.
   for (double e : {1e-9, 1e-6, 1e-3}) {
-    const double o = apply::fieldOcclusion(f, {0, 0, 0}, glm::normalize(glm::dvec3(std::cos(tilt), -std::sin(tilt) + e, 0)),
-                                           false, s);
+    const double o = apply::fieldOcclusion(
+        f, {0, 0, 0}, glm::normalize(glm::dvec3(std::cos(tilt), -std::sin(tilt) + e, 0)), false, s);
     EXPECT_NEAR(o, perp, e);
   }
 }
@@ -175,16 +183,19 @@ TEST(StabilityApply, Rgba8AxesThatCancelNeverGiveNaN) {
     const double left = apply::fieldOcclusion(f, {-1e-9, 0, 0}, {0, 1, 0}, false, s);
     const double at = apply::fieldOcclusion(f, {0, 0, 0}, {0, 1, 0}, false, s);
     const double right = apply::fieldOcclusion(f, {1e-9, 0, 0}, {0, 1, 0}, false, s);
-    std::printf("%s: axes cancelling at A = 1: %.4f | %.4f | %.4f\n", m == OcclusionModel::Cap ? "cap" : "cone", left,
-                at, right);
+    std::printf("%s: axes cancelling at A = 1: %.4f | %.4f | %.4f\n",
+                m == OcclusionModel::Cap ? "cap" : "cone", left, at, right);
     EXPECT_GE(at, std::min(left, right) - 1e-9);
     EXPECT_LE(at, std::max(left, right) + 1e-9);
   }
   // Every byte value on the diagonal, including 127 and 128 (the two nearest zero).
   for (int b = 0; b < 256; ++b) {
-    const apply::FieldInstance g = uniformField({1, 1, 1}, {uint8_t(b), uint8_t(b), uint8_t(b), uint8_t(255 - b)});
+    const apply::FieldInstance g =
+        uniformField({1, 1, 1}, {uint8_t(b), uint8_t(b), uint8_t(b), uint8_t(255 - b)});
     for (const glm::dvec3& n : {glm::dvec3(0, 1, 0), glm::normalize(glm::dvec3(-1, -1, -1))})
-      EXPECT_TRUE(unitInterval(apply::fieldOcclusion(g, {0.1, 0.2, 0.3}, n, true, apply::ApplySettings{}))) << b;
+      EXPECT_TRUE(
+          unitInterval(apply::fieldOcclusion(g, {0.1, 0.2, 0.3}, n, true, apply::ApplySettings{})))
+          << b;
   }
 }
 
@@ -195,7 +206,8 @@ TEST(StabilityApply, GrazingFieldsAreContinuous) {
   s.normalOffset = 0;
   double previous = -1, worst = 0;
   for (int i = 0; i <= 2000; ++i) {
-    const double angle = std::numbers::pi / 2 - 0.05 + 0.1 * i / 2000;  // +-2.9 degrees about grazing
+    const double angle =
+        std::numbers::pi / 2 - 0.05 + 0.1 * i / 2000;  // +-2.9 degrees about grazing
     f.worldFromObject = glm::rotate(glm::dmat4(1.0), angle, glm::dvec3(0, 0, 1));
     f.objectFromWorld = glm::inverse(f.worldFromObject);
     const double o = apply::fieldOcclusion(f, {0, 0, 0}, {0, 1, 0}, false, s);
@@ -210,7 +222,8 @@ TEST(StabilityApply, GrazingFieldsAreContinuous) {
 TEST(StabilityApply, SixtyFourOverlappingFieldsOnOnePixel) {
   apply::FieldSet set;
   for (int k = 0; k < 64; ++k) {
-    apply::FieldInstance f = uniformField({2, 2, 2}, {128, 255, 128, static_cast<uint8_t>(64 + 2 * k)});
+    apply::FieldInstance f =
+        uniformField({2, 2, 2}, {128, 255, 128, static_cast<uint8_t>(64 + 2 * k)});
     f.worldFromObject = glm::rotate(glm::dmat4(1.0), 0.01 * k, glm::dvec3(1, 0, 0));
     f.objectFromWorld = glm::inverse(f.worldFromObject);
     set.fields.push_back(std::move(f));
@@ -219,7 +232,8 @@ TEST(StabilityApply, SixtyFourOverlappingFieldsOnOnePixel) {
   cam.width = 3;
   cam.height = 3;
   cam.yfov = 0.5;
-  cam.cameraToWorld = glm::inverse(glm::lookAt(glm::dvec3(0, 3, 0.001), glm::dvec3(0), glm::dvec3(0, 0, -1)));
+  cam.cameraToWorld =
+      glm::inverse(glm::lookAt(glm::dvec3(0, 3, 0.001), glm::dvec3(0), glm::dvec3(0, 0, -1)));
   GBuffer g;
   g.camera = cam;
   g.depth.assign(9, 3.0f);
@@ -233,18 +247,20 @@ TEST(StabilityApply, SixtyFourOverlappingFieldsOnOnePixel) {
   double expected = 1.0;
   for (const apply::FieldInstance& f : set.fields)
     expected *= 1.0 - apply::fieldOcclusion(f, g.worldPoint(1, 1), {0, 1, 0}, false, s);
-  std::printf("64 overlapping fields: AO %.3e at the centre pixel (product of the 64 terms %.3e)\n", ao.ao[4], expected);
+  std::printf("64 overlapping fields: AO %.3e at the centre pixel (product of the 64 terms %.3e)\n",
+              ao.ao[4], expected);
   EXPECT_TRUE(unitInterval(ao.ao[4]));
   EXPECT_NEAR(ao.ao[4], expected, 1e-6);
 }
 
 TEST(StabilityApply, GBufferWithHostilePixels) {
   // Zero-length, non-finite and denormal normals; background, NaN, zero and negative depth.
-  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity(),
+              nan = std::numeric_limits<float>::quiet_NaN();
   const std::vector<std::pair<float, glm::vec3>> pixels = {
-      {2.0f, {0, 0, 0}},     {2.0f, {nan, 0, 1}},  {2.0f, {inf, 0, 0}},   {2.0f, {1e-30f, 0, 0}},
-      {2.0f, {0, 0, 1}},     {inf, {0, 0, 1}},     {nan, {0, 0, 1}},      {0.0f, {0, 0, 1}},
-      {-1.0f, {0, 0, 1}},    {1e30f, {0, 0, 1}},   {2.0f, {3e38f, 3e38f, 0}}, {2.0f, {0, 0, -1}}};
+      {2.0f, {0, 0, 0}},  {2.0f, {nan, 0, 1}}, {2.0f, {inf, 0, 0}},       {2.0f, {1e-30f, 0, 0}},
+      {2.0f, {0, 0, 1}},  {inf, {0, 0, 1}},    {nan, {0, 0, 1}},          {0.0f, {0, 0, 1}},
+      {-1.0f, {0, 0, 1}}, {1e30f, {0, 0, 1}},  {2.0f, {3e38f, 3e38f, 0}}, {2.0f, {0, 0, -1}}};
   GBuffer g;
   g.camera.width = static_cast<int>(pixels.size());
   g.camera.height = 1;
@@ -268,11 +284,11 @@ TEST(StabilityApply, GBufferWithHostilePixels) {
       EXPECT_TRUE(unitInterval(ao.ao[i])) << i;
       EXPECT_TRUE(ao.valid[i] == 0.0f || ao.valid[i] == 1.0f) << i;
     }
-    EXPECT_EQ(ao.valid[0], 0.0f);  // zero normal: not a receiver
-    EXPECT_EQ(ao.valid[1], 0.0f);  // NaN normal
-    EXPECT_EQ(ao.valid[4], 0.0f);  // background id
-    EXPECT_EQ(ao.valid[5], 0.0f);  // background depth
-    EXPECT_EQ(ao.valid[6], 0.0f);  // NaN depth
+    EXPECT_EQ(ao.valid[0], 0.0f);   // zero normal: not a receiver
+    EXPECT_EQ(ao.valid[1], 0.0f);   // NaN normal
+    EXPECT_EQ(ao.valid[4], 0.0f);   // background id
+    EXPECT_EQ(ao.valid[5], 0.0f);   // background depth
+    EXPECT_EQ(ao.valid[6], 0.0f);   // NaN depth
     EXPECT_EQ(ao.valid[10], 1.0f);  // huge but finite normal: normalised
   }
 }
@@ -280,13 +296,14 @@ TEST(StabilityApply, GBufferWithHostilePixels) {
 // ---------------------------------------------------------------- resolutions and formats
 
 TEST(StabilityField, OneVoxelThickSingleVoxelAndLargestResolution) {
-  for (glm::ivec3 res : {glm::ivec3(1, 1, 1), glm::ivec3(8, 1, 8), glm::ivec3(1, 5, 1), glm::ivec3(kMaxFieldRes, 2, 1),
-                         glm::ivec3(1, 1, kMaxFieldRes)}) {
+  for (glm::ivec3 res : {glm::ivec3(1, 1, 1), glm::ivec3(8, 1, 8), glm::ivec3(1, 5, 1),
+                         glm::ivec3(kMaxFieldRes, 2, 1), glm::ivec3(1, 1, kMaxFieldRes)}) {
     apply::FieldInstance f = uniformField(res, {128, 255, 128, 180});
     const auto bytes = encodeRuntimeField(f.rgba8);
     const RuntimeField back = decodeRuntimeField(bytes, "mem");
     EXPECT_EQ(back.texels, f.rgba8.texels);
-    for (const glm::dvec3& g : {glm::dvec3(-0.5), glm::dvec3(0), glm::dvec3(res - 1), glm::dvec3(res) - 0.5, glm::dvec3(1e9)}) {
+    for (const glm::dvec3& g : {glm::dvec3(-0.5), glm::dvec3(0), glm::dvec3(res - 1),
+                                glm::dvec3(res) - 0.5, glm::dvec3(1e9)}) {
       const apply::ConeSample c = apply::sampleField(f, g);
       EXPECT_NEAR(c.A, 180 / 255.0, 1e-12);
     }
@@ -333,7 +350,8 @@ TEST(StabilityField, InteriorFixupWhenEveryVoxelIsInside) {
     f.voxels[0] = glm::vec4(0, 0, 0, 0);
     bake::fixInteriorVoxels(f, interior);
     for (const glm::vec4& v : f.voxels)
-      EXPECT_TRUE(unitInterval(v.w) && std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z));
+      EXPECT_TRUE(unitInterval(v.w) && std::isfinite(v.x) && std::isfinite(v.y) &&
+                  std::isfinite(v.z));
   }
 }
 
@@ -347,14 +365,16 @@ TEST(StabilityReaders, ExrWhoseAttributeClaimsGigabytesIsRefusedQuickly) {
     readFieldExr(path);
     FAIL() << "accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("more than the file holds"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than the file holds"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(GBuffer::read(path), Error);
   EXPECT_THROW(AoImage::read(path), Error);
 }
 
 TEST(StabilityReaders, SeedFilesStillRead) {
-  EXPECT_EQ(readFieldExr(kFuzz / "corpus/fuzz_field_exr/Crate.aofield.exr").res, glm::ivec3(2, 2, 2));
+  EXPECT_EQ(readFieldExr(kFuzz / "corpus/fuzz_field_exr/Crate.aofield.exr").res,
+            glm::ivec3(2, 2, 2));
   EXPECT_EQ(GBuffer::read(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr").pixels(), 48u);
   EXPECT_EQ(AoImage::read(kFuzz / "corpus/fuzz_gbuffer_exr/ao.exr").ao.size(), 48u);
 }
