@@ -16,5 +16,7 @@ aofield_cli_test(cli_server_api test_server_api)
 aofield_cli_test(cli_server_load test_server_load)
 aofield_cli_test(cli_server_recovery test_server_recovery)
 aofield_cli_test(cli_shard test_shard)
+# The sources agree with the committed .clang-format.
+add_test(NAME format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format ${PROJECT_SOURCE_DIR})
 add_subdirectory(fuzz)
 add_subdirectory(stability)
