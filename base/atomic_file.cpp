@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <random>
+#include <string>
 
 #include "base/error.h"
 
@@ -17,7 +18,13 @@ std::filesystem::path temporaryName(const std::filesystem::path& target) {
   std::random_device rd;
   const unsigned long tag =
       (static_cast<unsigned long>(rd()) << 16) ^ static_cast<unsigned long>(::getpid());
-  return target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(tag));
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on `"." + std::string&&`
+  // (GCC bug 105329).
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".tmp";
+  name += std::to_string(tag);
+  return target.parent_path() / name;
 }
 
 void syncPath(const std::filesystem::path& p, bool directory) {
