@@ -17,6 +17,8 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <string>
+#include <vector>
 
 #include <stb/stb_image_write.h>
 
@@ -94,6 +96,47 @@ int fixedAttributeSize(const std::string& type) {
   return -1;
 }
 
+// Why a value of one of the OpenEXR 3.1 types whose reader parses the value's structure, not
+// its size field, would not end exactly at its size (which desynchronises that reader from the
+// header: a fuzzer found a channel list ending early make it read the next bytes as an
+// attribute claiming gigabytes), or allocate what the value claims; empty when it is sound.
+// Other types are read as exactly `size` bytes.
+std::string structuredValueProblem(const std::string& type, const std::vector<unsigned char>& v) {
+  auto int32At = [&](size_t at) {
+    return static_cast<int32_t>(v[at] | v[at + 1] << 8 | v[at + 2] << 16 |
+                                uint32_t{v[at + 3]} << 24);
+  };
+  if (type == "chlist") {  // {name NUL, int type, uchar pLinear, 3 reserved, int x, int y}*, NUL
+    for (size_t at = 0;;) {
+      size_t end = at;
+      while (end < v.size() && v[end] != 0) ++end;
+      if (end == v.size()) return "a channel list that does not end within its size";
+      if (end - at > 255) return "a channel name longer than 255 characters";
+      if (end == at) return end + 1 == v.size() ? "" : "a channel list that ends before its size";
+      at = end + 1 + 16;
+      if (at > v.size()) return "a channel list that does not end within its size";
+    }
+  }
+  if (type == "stringvector") {  // {int length, length bytes}*
+    for (size_t at = 0; at < v.size();) {
+      if (v.size() - at < 4) return "a string vector that does not end at its size";
+      const int32_t length = int32At(at);
+      if (length < 0 || static_cast<size_t>(length) > v.size() - at - 4)
+        return "a string vector element that does not fit in its size";
+      at += 4 + static_cast<size_t>(length);
+    }
+    return "";
+  }
+  if (type == "preview") {  // uint width, uint height, width x height RGBA bytes
+    if (v.size() < 8) return "a preview image shorter than its dimensions";
+    const uint64_t w = static_cast<uint32_t>(int32At(0)), h = static_cast<uint32_t>(int32At(4));
+    if (w * h * 4 + 8 != v.size()) return "a preview image whose pixels are not its size";
+    return "";
+  }
+  if (type == "floatvector" && v.size() % 4 != 0) return "a float vector of a partial float";
+  return "";
+}
+
 }  // namespace
 
 void checkExrHeader(const std::filesystem::path& path) {
@@ -151,6 +194,13 @@ void checkExrHeader(const std::filesystem::path& path) {
         if (w * h > kMaxExrPixels)
           throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) +
                     ", larger than " + std::to_string(kMaxExrPixels) + " pixels");
+      } else if (type == "chlist" || type == "stringvector" || type == "preview" ||
+                 type == "floatvector") {
+        std::vector<unsigned char> value(static_cast<size_t>(size));
+        if (!in.read(reinterpret_cast<char*>(value.data()), size))
+          throw bad("the header is truncated");
+        if (const std::string problem = structuredValueProblem(type, value); !problem.empty())
+          throw bad("attribute '" + name + "' of type " + type + " is " + problem);
       } else {
         in.seekg(size, std::ios::cur);
       }

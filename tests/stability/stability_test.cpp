@@ -372,6 +372,61 @@ TEST(StabilityReaders, ExrWhoseAttributeClaimsGigabytesIsRefusedQuickly) {
   EXPECT_THROW(AoImage::read(path), Error);
 }
 
+TEST(StabilityReaders, ChannelListEndingBeforeItsSizeIsRefused) {
+  // Found by tests/fuzz/fuzz_gbuffer_exr (a libFuzzer timeout under ASan): a 1089-byte AO image
+  // whose channel list ends after one channel while its size says 104 bytes. OpenEXR parses a
+  // channel list up to its empty name, not to its size, so it read the rest as attributes and
+  // took garbage for one claiming gigabytes.
+  const auto path = kFuzz / "regressions/fuzz_gbuffer_exr/timeout-channel-list-ends-early.exr";
+  for (auto read : {+[](const std::filesystem::path& p) { AoImage::read(p); },
+                    +[](const std::filesystem::path& p) { GBuffer::read(p); }}) {
+    try {
+      read(path);
+      FAIL() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("channel list that ends before its size"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(StabilityReaders, StructuredAttributesMustEndAtTheirSize) {
+  // The G-buffer seed with its channel list's size grown by 16 (OpenEXR would read the list and
+  // then 16 bytes of it as the next attribute), then with a string vector whose element claims
+  // more than the vector holds.
+  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
+  const std::string seed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto path = std::filesystem::temp_directory_path() / "aof_stability_structured.exr";
+  auto refused = [&](const std::string& bytes, const std::string& expect) {
+    std::ofstream(path, std::ios::binary) << bytes;
+    try {
+      GBuffer::read(path);
+      ADD_FAILURE() << "accepted, expected: " << expect;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
+  };
+  const std::string chlist("channels\0chlist\0", 16);
+  const size_t at = seed.find(chlist);
+  ASSERT_NE(at, std::string::npos);
+  std::string grown = seed;
+  int32_t size;
+  std::memcpy(&size, grown.data() + at + chlist.size(), 4);
+  const std::string padding(16, '\0');
+  grown.insert(at + chlist.size() + 4 + static_cast<size_t>(size), padding);
+  size += 16;
+  std::memcpy(grown.data() + at + chlist.size(), &size, 4);
+  refused(grown, "channel list that ends before its size");
+  // A stringvector attribute put first in the header: one element claiming 1000 bytes of 8.
+  std::string vector = seed;
+  const std::string attribute = std::string("names\0stringvector\0", 19) +
+                                std::string("\x08\0\0\0", 4) + std::string("\xe8\x03\0\0abcd", 8);
+  vector.insert(8, attribute);
+  refused(vector, "string vector element that does not fit");
+  std::filesystem::remove(path);
+}
+
 TEST(StabilityReaders, SeedFilesStillRead) {
   EXPECT_EQ(readFieldExr(kFuzz / "corpus/fuzz_field_exr/Crate.aofield.exr").res,
             glm::ivec3(2, 2, 2));
