@@ -137,7 +137,7 @@ class Connection {
   }
 
   json expectJson(const httplib::Result& r, const std::string& what) {
-    const json j = json::parse(expect(r, what), nullptr, false);
+    json j = json::parse(expect(r, what), nullptr, false);
     if (j.is_discarded() || !j.is_object())
       throw Error(what + ": the bake server at " + shown_ + " answered something that is not JSON");
     return j;

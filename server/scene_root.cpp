@@ -68,7 +68,7 @@ fs::path SceneRoot::resolve(const std::string& requested) const {
   if (!hasSceneExtension(candidate))
     throw RequestError(400, "scene '" + requested + "': expected a .glb or .gltf file");
   std::error_code ec;
-  const fs::path real = fs::canonical(candidate, ec);
+  fs::path real = fs::canonical(candidate, ec);
   if (ec) throw RequestError(404, "scene '" + requested + "' not found under the server's --root");
   if (!isUnder(real, dir_))
     throw RequestError(
