@@ -137,6 +137,17 @@ std::string structuredValueProblem(const std::string& type, const std::vector<un
   return "";
 }
 
+// The bytes of one pixel over a sound channel list's channels (UINT and FLOAT 4, HALF 2).
+int64_t channelListPixelBytes(const std::vector<unsigned char>& v) {
+  int64_t bytes = 0;
+  for (size_t at = 0; at < v.size() && v[at] != 0;) {
+    while (v[at] != 0) ++at;
+    bytes += v[at + 1] == 1 ? 2 : 4;  // the pixel type's low byte: 0 UINT, 1 HALF, 2 FLOAT
+    at += 1 + 16;
+  }
+  return bytes;
+}
+
 }  // namespace
 
 void checkExrHeader(const std::filesystem::path& path) {
@@ -167,6 +178,9 @@ void checkExrHeader(const std::filesystem::path& path) {
   for (int part = 0;; ++part) {
     std::string name, type;
     int attributes = 0;
+    // What OpenEXR sizes its buffers by: the data window, the bytes of a pixel over the
+    // channels, the scan lines per chunk of the compression, and the tile size if tiled.
+    int64_t width = 0, height = 0, pixelBytes = 0, linesPerChunk = 1, tileWidth = 0, tileHeight = 0;
     for (;; ++attributes) {
       readString(name);
       if (name.empty()) break;  // the end of this header
@@ -194,6 +208,21 @@ void checkExrHeader(const std::filesystem::path& path) {
         if (w * h > kMaxExrPixels)
           throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) +
                     ", larger than " + std::to_string(kMaxExrPixels) + " pixels");
+        width = w;
+        height = h;
+      } else if (type == "compression" || type == "tiledesc") {
+        unsigned char v[9];
+        if (!in.read(reinterpret_cast<char*>(v), size)) throw bad("the header is truncated");
+        if (type == "compression") {
+          // NO, RLE, ZIPS: 1 line; ZIP, PXR24: 16; PIZ, B44, B44A, DWAA: 32; DWAB: 256.
+          static constexpr int kLines[] = {1, 1, 1, 16, 32, 16, 32, 32, 32, 256};
+          if (v[0] >= std::size(kLines)) throw bad("an unknown compression");
+          linesPerChunk = kLines[v[0]];
+        } else {
+          tileWidth = static_cast<uint32_t>(v[0] | v[1] << 8 | v[2] << 16 | uint32_t{v[3]} << 24);
+          tileHeight = static_cast<uint32_t>(v[4] | v[5] << 8 | v[6] << 16 | uint32_t{v[7]} << 24);
+          if (tileWidth < 1 || tileHeight < 1) throw bad("an empty tile size");
+        }
       } else if (type == "chlist" || type == "stringvector" || type == "preview" ||
                  type == "floatvector") {
         std::vector<unsigned char> value(static_cast<size_t>(size));
@@ -201,10 +230,27 @@ void checkExrHeader(const std::filesystem::path& path) {
           throw bad("the header is truncated");
         if (const std::string problem = structuredValueProblem(type, value); !problem.empty())
           throw bad("attribute '" + name + "' of type " + type + " is " + problem);
+        if (type == "chlist") pixelBytes = channelListPixelBytes(value);
       } else {
         in.seekg(size, std::ios::cur);
       }
       pos += static_cast<uint64_t>(size);
+    }
+    if (attributes > 0 && width > 0) {
+      // A chunk's buffer, and its offset table: 8 bytes a chunk, in the file after the header.
+      const bool tiled = tileWidth > 0;
+      const int64_t chunkWidth = tiled ? std::min(tileWidth, width) : width;
+      const int64_t chunkHeight = tiled ? std::min(tileHeight, height) : linesPerChunk;
+      if (chunkWidth * chunkHeight * std::max<int64_t>(pixelBytes, 1) > kMaxExrChunkBytes)
+        throw bad("a chunk of " + std::to_string(chunkWidth) + "x" + std::to_string(chunkHeight) +
+                  " pixels of " + std::to_string(pixelBytes) + " bytes is larger than " +
+                  std::to_string(kMaxExrChunkBytes) + " bytes");
+      const int64_t chunks =
+          tiled ? ((width + tileWidth - 1) / tileWidth) * ((height + tileHeight - 1) / tileHeight)
+                : (height + linesPerChunk - 1) / linesPerChunk;
+      if (static_cast<uint64_t>(chunks) * 8 > fileSize - pos)
+        throw bad("its " + std::to_string(chunks) +
+                  " chunks' offsets need more bytes than the file holds");
     }
     if (!multipart) break;
     if (attributes == 0) break;  // an empty header ends a multi-part file's header list

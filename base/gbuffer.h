@@ -16,11 +16,17 @@ inline constexpr uint32_t kBackground = 0xFFFFFFFFu;
 inline constexpr int kGBufferVersion = 1;
 // The largest image (in pixels) the EXR readers accept: 8192 x 4096.
 inline constexpr int64_t kMaxExrPixels = int64_t{1} << 25;
+// The largest buffer of one chunk (a block of scan lines, or a tile) that OpenEXR may allocate
+// before it reads a pixel: 64 MiB, 25 times a 8192-wide G-buffer's (5 channels, 16 lines).
+inline constexpr int64_t kMaxExrChunkBytes = int64_t{64} << 20;
 
 // Checks an EXR file's header before OpenEXR reads it: throws aof::Error when an attribute
 // claims more bytes than the file holds (OpenEXR would allocate what it claims: a 700-byte
 // file made it allocate gigabytes, found by tests/fuzz/fuzz_field_exr) or when the data window
-// is empty or larger than kMaxExrPixels.  Every EXR reader of the project calls it.
+// is empty or larger than kMaxExrPixels, or when OpenEXR would allocate from the header alone a
+// chunk buffer over kMaxExrChunkBytes or an offset table longer than the file (a fuzzer found a
+// 969-byte file whose 4M-wide data window cost a 1.3 GB line buffer).  Every EXR reader of the
+// project calls it.
 void checkExrHeader(const std::filesystem::path& path);
 
 struct GBuffer {

@@ -391,6 +391,46 @@ TEST(StabilityReaders, ChannelListEndingBeforeItsSizeIsRefused) {
   }
 }
 
+TEST(StabilityReaders, ChunkBufferLargerThanAnyOfOursIsRefused) {
+  // Found by tests/fuzz/fuzz_gbuffer_exr after the channel-list fix (a timeout under ASan): a
+  // 969-byte G-buffer whose data window is 3997704 x 6 pixels, under kMaxExrPixels, with ZIP's
+  // 16 lines a chunk: OpenEXR allocated a 1.3 GB line buffer before reading a pixel.
+  const auto path = kFuzz / "regressions/fuzz_gbuffer_exr/timeout-line-buffer-of-a-wide-window.exr";
+  try {
+    GBuffer::read(path);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("a chunk of 3997704x16 pixels of 20 bytes"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(AoImage::read(path), Error);
+}
+
+TEST(StabilityReaders, ChunkOffsetsLongerThanTheFileAreRefused) {
+  // The G-buffer seed with its data window rewritten to 1 x 2^25 pixels (within
+  // kMaxExrPixels): uncompressed, one line a chunk, its offset table alone would be 256 MiB.
+  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t window = bytes.find(std::string("dataWindow\0box2i\0", 17));
+  const size_t compression = bytes.find(std::string("compression\0compression\0", 24));
+  ASSERT_NE(window, std::string::npos);
+  ASSERT_NE(compression, std::string::npos);
+  const int32_t tall[4] = {0, 0, 0, (1 << 25) - 1};
+  std::memcpy(bytes.data() + window + 17 + 4, tall, 16);
+  bytes[compression + 24 + 4] = 0;  // NO_COMPRESSION
+  const auto path = std::filesystem::temp_directory_path() / "aof_stability_tall.exr";
+  std::ofstream(path, std::ios::binary) << bytes;
+  try {
+    GBuffer::read(path);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("33554432 chunks' offsets"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(StabilityReaders, StructuredAttributesMustEndAtTheirSize) {
   // The G-buffer seed with its channel list's size grown by 16 (OpenEXR would read the list and
   // then 16 bytes of it as the next attribute), then with a string vector whose element claims
