@@ -205,7 +205,7 @@ void checkExrHeader(const std::filesystem::path& path) {
         if (!in.read(reinterpret_cast<char*>(v), 16)) throw bad("the header is truncated");
         const int64_t w = int64_t{v[2]} - v[0] + 1, h = int64_t{v[3]} - v[1] + 1;
         if (w < 1 || h < 1) throw bad("the data window is empty");
-        if (w * h > kMaxExrPixels)
+        if (w > kMaxExrPixels || h > kMaxExrPixels || w * h > kMaxExrPixels)  // no overflow
           throw bad("the image is " + std::to_string(w) + "x" + std::to_string(h) +
                     ", larger than " + std::to_string(kMaxExrPixels) + " pixels");
         width = w;
@@ -241,7 +241,10 @@ void checkExrHeader(const std::filesystem::path& path) {
       const bool tiled = tileWidth > 0;
       const int64_t chunkWidth = tiled ? std::min(tileWidth, width) : width;
       const int64_t chunkHeight = tiled ? std::min(tileHeight, height) : linesPerChunk;
-      if (chunkWidth * chunkHeight * std::max<int64_t>(pixelBytes, 1) > kMaxExrChunkBytes)
+      // In double: a channel list as long as a huge file could make the product overflow.
+      if (static_cast<double>(chunkWidth * chunkHeight) *
+              static_cast<double>(std::max<int64_t>(pixelBytes, 1)) >
+          static_cast<double>(kMaxExrChunkBytes))
         throw bad("a chunk of " + std::to_string(chunkWidth) + "x" + std::to_string(chunkHeight) +
                   " pixels of " + std::to_string(pixelBytes) + " bytes is larger than " +
                   std::to_string(kMaxExrChunkBytes) + " bytes");

@@ -407,6 +407,32 @@ TEST(StabilityReaders, ChunkBufferLargerThanAnyOfOursIsRefused) {
   EXPECT_THROW(AoImage::read(path), Error);
 }
 
+TEST(StabilityReaders, DataWindowSpanningTheIntRangeIsAClearError) {
+  // Found by tests/fuzz/fuzz_gbuffer_exr (UBSan): a window 2^32 wide and high made the pixel
+  // count's product overflow int64; now each side is checked first. The regression input,
+  // then the seed with the window widened to the whole int range.
+  EXPECT_THROW(
+      GBuffer::read(kFuzz / "regressions/fuzz_gbuffer_exr/ubsan-window-product-overflows.exr"),
+      Error);
+  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t at = bytes.find(std::string("dataWindow\0box2i\0", 17));
+  ASSERT_NE(at, std::string::npos);
+  const int32_t window[4] = {
+      std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::min(),
+      std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::max()};
+  std::memcpy(bytes.data() + at + 17 + 4, window, 16);
+  const auto path = std::filesystem::temp_directory_path() / "aof_stability_int_range.exr";
+  std::ofstream(path, std::ios::binary) << bytes;
+  try {
+    GBuffer::read(path);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("4294967296x4294967296"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(StabilityReaders, ChunkOffsetsLongerThanTheFileAreRefused) {
   // The G-buffer seed with its data window rewritten to 1 x 2^25 pixels (within
   // kMaxExrPixels): uncompressed, one line a chunk, its offset table alone would be 256 MiB.
