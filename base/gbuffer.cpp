@@ -100,21 +100,29 @@ int fixedAttributeSize(const std::string& type) {
 // its size field, would not end exactly at its size (which desynchronises that reader from the
 // header: a fuzzer found a channel list ending early make it read the next bytes as an
 // attribute claiming gigabytes), or allocate what the value claims; empty when it is sound.
-// Other types are read as exactly `size` bytes.
-std::string structuredValueProblem(const std::string& type, const std::vector<unsigned char>& v) {
+// Other types are read as exactly `size` bytes.  For a sound channel list, *pixelBytes is the
+// bytes of a pixel over its channels (UINT and FLOAT 4, HALF 2).
+std::string structuredValueProblem(const std::string& type, const std::vector<unsigned char>& v,
+                                   int64_t* pixelBytes) {
   auto int32At = [&](size_t at) {
     return static_cast<int32_t>(v[at] | v[at + 1] << 8 | v[at + 2] << 16 |
                                 uint32_t{v[at + 3]} << 24);
   };
   if (type == "chlist") {  // {name NUL, int type, uchar pLinear, 3 reserved, int x, int y}*, NUL
+    int64_t bytes = 0;
     for (size_t at = 0;;) {
       size_t end = at;
       while (end < v.size() && v[end] != 0) ++end;
       if (end == v.size()) return "a channel list that does not end within its size";
       if (end - at > 255) return "a channel name longer than 255 characters";
-      if (end == at) return end + 1 == v.size() ? "" : "a channel list that ends before its size";
+      if (end == at) {
+        if (end + 1 != v.size()) return "a channel list that ends before its size";
+        *pixelBytes = bytes;
+        return "";
+      }
       at = end + 1 + 16;
       if (at > v.size()) return "a channel list that does not end within its size";
+      bytes += v[end + 1] == 1 ? 2 : 4;  // the pixel type's low byte: 0 UINT, 1 HALF, 2 FLOAT
     }
   }
   if (type == "stringvector") {  // {int length, length bytes}*
@@ -130,22 +138,13 @@ std::string structuredValueProblem(const std::string& type, const std::vector<un
   if (type == "preview") {  // uint width, uint height, width x height RGBA bytes
     if (v.size() < 8) return "a preview image shorter than its dimensions";
     const uint64_t w = static_cast<uint32_t>(int32At(0)), h = static_cast<uint32_t>(int32At(4));
-    if (w * h * 4 + 8 != v.size()) return "a preview image whose pixels are not its size";
+    const uint64_t pixels = (v.size() - 8) / 4;  // w * h must be this, and not wrap on the way
+    if ((w > 0 && h > pixels / w) || w * h * 4 + 8 != v.size())
+      return "a preview image whose pixels are not its size";
     return "";
   }
   if (type == "floatvector" && v.size() % 4 != 0) return "a float vector of a partial float";
   return "";
-}
-
-// The bytes of one pixel over a sound channel list's channels (UINT and FLOAT 4, HALF 2).
-int64_t channelListPixelBytes(const std::vector<unsigned char>& v) {
-  int64_t bytes = 0;
-  for (size_t at = 0; at < v.size() && v[at] != 0;) {
-    while (v[at] != 0) ++at;
-    bytes += v[at + 1] == 1 ? 2 : 4;  // the pixel type's low byte: 0 UINT, 1 HALF, 2 FLOAT
-    at += 1 + 16;
-  }
-  return bytes;
 }
 
 }  // namespace
@@ -228,9 +227,9 @@ void checkExrHeader(const std::filesystem::path& path) {
         std::vector<unsigned char> value(static_cast<size_t>(size));
         if (!in.read(reinterpret_cast<char*>(value.data()), size))
           throw bad("the header is truncated");
-        if (const std::string problem = structuredValueProblem(type, value); !problem.empty())
+        if (const std::string problem = structuredValueProblem(type, value, &pixelBytes);
+            !problem.empty())
           throw bad("attribute '" + name + "' of type " + type + " is " + problem);
-        if (type == "chlist") pixelBytes = channelListPixelBytes(value);
       } else {
         in.seekg(size, std::ios::cur);
       }

@@ -490,6 +490,11 @@ TEST(StabilityReaders, StructuredAttributesMustEndAtTheirSize) {
                                 std::string("\x08\0\0\0", 4) + std::string("\xe8\x03\0\0abcd", 8);
   vector.insert(8, attribute);
   refused(vector, "string vector element that does not fit");
+  // A preview of 2^31 x 2^31 pixels in 8 bytes: 4 w h + 8 wraps to exactly 8 in 64 bits.
+  std::string preview = seed;
+  preview.insert(8, std::string("thumb\0preview\0", 14) + std::string("\x08\0\0\0", 4) +
+                        std::string("\0\0\0\x80\0\0\0\x80", 8));
+  refused(preview, "preview image whose pixels are not its size");
   std::filesystem::remove(path);
 }
 
