@@ -2,10 +2,11 @@
 the repository): each loads, bakes and applies.  Skips cleanly when the folder is absent."""
 import json
 import os
-import struct
 import subprocess
 import tempfile
 import unittest
+
+from gltf_reading import gltf_json, mesh_roots
 
 AOFIELD = os.environ["AOFIELD"]
 ASSETS = os.path.join(os.environ.get("AOFIELD_SHARED_DIR", ""), "assets", "gltf")
@@ -13,27 +14,6 @@ MODELS = ["Box.glb", "BoxTextured.glb", "Duck.glb", "Bench_1.glb", "Houseplant_3
           "Fox.glb", "Avocado/Avocado.gltf", "Suzanne/Suzanne.gltf", "WaterBottle/WaterBottle.gltf",
           "Lantern/Lantern.gltf", "FlightHelmet/FlightHelmet.gltf", "kenney/character.glb",
           "kenney-racing/vehicle-truck-red.glb", "kenney/building-small-a.glb"]
-
-
-def gltf_json(path):
-    with open(path, "rb") as f:
-        data = f.read()
-    if data[:4] == b"glTF":
-        length, kind = struct.unpack_from("<II", data, 12)
-        return json.loads(data[20:20 + length])
-    return json.loads(data)
-
-
-def mesh_roots(doc):
-    """Names of scene root nodes whose subtree holds a mesh."""
-    nodes = doc.get("nodes", [])
-
-    def has_mesh(i):
-        n = nodes[i]
-        return "mesh" in n or any(has_mesh(c) for c in n.get("children", []))
-
-    scene = doc.get("scenes", [{}])[doc.get("scene", 0)]
-    return [nodes[i].get("name", "node%d" % i) for i in scene.get("nodes", []) if has_mesh(i)]
 
 
 @unittest.skipUnless(os.path.isdir(ASSETS), "needs ../shared/assets/gltf (real models); not present here")
