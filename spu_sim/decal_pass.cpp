@@ -69,7 +69,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
                               const std::function<void()>& fetchNormals) {
   DecalPassSummary summary;
   const DecalLayout& decals = frame.decals;
-  if (decals.count == 0 || !tile.bounds.any || !decals.reaches(tile.job)) return summary;
+  if (decals.count == 0 || !tile.bounds.any || !decals.reaches(tile.tile)) return summary;
   LocalStore& ls = mfc.localStore();
   using M = Unrolled<B, kUnroll>;
   M unrolled(b);  // the fields' kernels' machine
@@ -80,7 +80,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
       decals.count * static_cast<std::uint32_t>(sizeof(FieldCullRecord));
   // Everything the pass allocates is scratch, freed at its end (the normals and classes it
   // may fetch for the fields too excepted).
-  std::uint32_t start = ls.used();
+  std::uint32_t start = ls.mark();
   const LsBuffer cullTable = ls.allocate("decal cull table", cullBytes, 128);
   const std::uint32_t listElements = ceilDiv(cullBytes, kMaxDmaTransferBytes);
   const LsBuffer lists = ls.allocate("decal DMA lists", listElements * sizeof(DmaListElement), 16);
@@ -129,7 +129,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
   summary.cycles = segment.recorded();
   if (survivors.empty()) return summary;
   if (view.normal.empty() || view.ids.empty()) fetchNormals();
-  start = ls.used();
+  start = ls.mark();
 
   // ---- the survivors' records --------------------------------------------------------------
   const LsBuffer records =
@@ -168,7 +168,7 @@ DecalPassSummary runDecalPass(B& b, Mfc& mfc, const FrameLayout& frame, const De
     for (const PassRange& r : touched.blocks)
       summary.pixelsEvaluated += std::uint64_t{r.rows()} * r.iterations() * kIterationPixels;
     // Scratch for this decal, freed when it is done: one slot for the largest window.
-    const std::uint32_t mark = ls.used();
+    const std::uint32_t mark = ls.mark();
     const std::uint32_t free = ls.capacity() - ls.used();
     const std::vector<DecalWindow> windows = planDecalWindows(touched, free, name);
     std::uint32_t slotBlocks = 0, slotRows = 0;

@@ -9,7 +9,9 @@ LocalStore::LocalStore(LocalStoreConfig config)
     : capacity_(config.capacityBytes),
       reserve_(config.codeAndStackReserveBytes),
       used_(config.codeAndStackReserveBytes),
-      highWater_(config.codeAndStackReserveBytes) {
+      top_(config.capacityBytes),
+      highWater_(config.codeAndStackReserveBytes),
+      jobHighWater_(config.codeAndStackReserveBytes) {
   if (capacity_ == 0 || capacity_ % sizeof(Line) != 0) {
     throw std::invalid_argument(
         "local store capacity must be a positive multiple of 128 bytes, got " +
@@ -24,27 +26,55 @@ LocalStore::LocalStore(LocalStoreConfig config)
   storage_ = std::make_unique<Line[]>(capacity_ / sizeof(Line));
 }
 
-LsBuffer LocalStore::allocate(std::string name, std::size_t bytes, std::size_t align) {
+namespace {
+
+void checkAlignment(const std::string& name, std::size_t align) {
   if (align != 16 && align != 128) {
     throw std::invalid_argument("local store buffer '" + name +
                                 "': alignment must be 16 or 128, got " + std::to_string(align));
   }
+}
+
+}  // namespace
+
+void LocalStore::noteUse() {
+  highWater_ = std::max(highWater_, used());
+  jobHighWater_ = std::max(jobHighWater_, used());
+}
+
+std::string LocalStore::overflowMessage(const std::string& name, std::size_t bytes,
+                                        std::size_t align) const {
+  std::ostringstream message;
+  message << "local store overflow: buffer '" << name << "' of " << bytes << " bytes (align "
+          << align << ") does not fit: " << used() << " bytes in use (including the " << reserve_
+          << "-byte code-and-stack reserve) of a capacity of " << capacity_ << " bytes";
+  return message.str();
+}
+
+LsBuffer LocalStore::allocate(std::string name, std::size_t bytes, std::size_t align) {
+  checkAlignment(name, align);
   const std::uint64_t start = (std::uint64_t{used_} + align - 1) / align * align;
-  if (start > capacity_ || bytes > capacity_ - start) {
-    std::ostringstream message;
-    message << "local store overflow: buffer '" << name << "' of " << bytes << " bytes (align "
-            << align << ") does not fit: " << used_ << " bytes in use (including the " << reserve_
-            << "-byte code-and-stack reserve) of a capacity of " << capacity_ << " bytes";
-    throw LocalStoreOverflow(message.str());
-  }
+  if (start > top_ || bytes > top_ - start)
+    throw LocalStoreOverflow(overflowMessage(name, bytes, align));
   used_ = static_cast<std::uint32_t>(start + bytes);
-  highWater_ = std::max(highWater_, used_);
+  noteUse();
   return LsBuffer{static_cast<std::uint32_t>(start), static_cast<std::uint32_t>(bytes),
                   std::move(name)};
 }
 
+LsBuffer LocalStore::allocateTop(std::string name, std::size_t bytes, std::size_t align) {
+  checkAlignment(name, align);
+  if (bytes > top_ || (top_ - bytes) / align * align < used_)
+    throw LocalStoreOverflow(overflowMessage(name, bytes, align));
+  top_ = static_cast<std::uint32_t>((top_ - bytes) / align * align);
+  noteUse();
+  return LsBuffer{top_, static_cast<std::uint32_t>(bytes), std::move(name)};
+}
+
 void LocalStore::reset() {
   used_ = reserve_;
+  top_ = capacity_;
+  jobHighWater_ = reserve_;
 }
 
 void LocalStore::release(std::uint32_t mark) {
@@ -55,7 +85,9 @@ void LocalStore::release(std::uint32_t mark) {
 }
 
 bool LocalStore::holds(const LsBuffer& buffer) const {
-  return buffer.lsAddress >= reserve_ && std::uint64_t{buffer.lsAddress} + buffer.size <= used_;
+  const std::uint64_t end = std::uint64_t{buffer.lsAddress} + buffer.size;
+  return (buffer.lsAddress >= reserve_ && end <= used_) ||
+         (buffer.lsAddress >= top_ && end <= capacity_);
 }
 
 void LocalStore::checkTypedView(const LsBuffer& buffer, std::size_t elementSize,
@@ -65,7 +97,7 @@ void LocalStore::checkTypedView(const LsBuffer& buffer, std::size_t elementSize,
     message << "local store buffer '" << buffer.name << "' [" << buffer.lsAddress << ", "
             << std::uint64_t{buffer.lsAddress} + buffer.size
             << ") is not allocated in the current job (in use: [" << reserve_ << ", " << used_
-            << "))";
+            << ") and [" << top_ << ", " << capacity_ << "))";
     throw std::out_of_range(message.str());
   }
   if (buffer.size % elementSize != 0 || buffer.lsAddress % elementAlign != 0) {

@@ -33,8 +33,9 @@ struct LocalStoreConfig {
   std::uint32_t codeAndStackReserveBytes = kDefaultCodeAndStackReserveBytes;
 };
 
-// A real byte buffer standing for one SPU's local store, with a bump allocator for the
-// job's buffers. The code-and-stack reserve occupies the bottom of the store.
+// A real byte buffer standing for one SPU's local store, with a double-ended stack for the
+// job's buffers: allocate() from the bottom (above the code-and-stack reserve), allocateTop()
+// from the top down, for what outlives the scratch of one tile of a job.
 class LocalStore {
  public:
   explicit LocalStore(LocalStoreConfig config = {});
@@ -44,18 +45,25 @@ class LocalStore {
   // Bump-allocates `bytes` at an `align` (16 or 128) boundary; throws LocalStoreOverflow.
   LsBuffer allocate(std::string name, std::size_t bytes, std::size_t align = 16);
 
+  // Allocates from the top of the store down; the same rules and overflow as allocate().
+  LsBuffer allocateTop(std::string name, std::size_t bytes, std::size_t align = 16);
+
   // Frees every allocation (start of a job); the reserve stays.
   void reset();
-  // Frees the allocations made after used() returned `mark` (a pass's scratch buffers, as a
-  // stack); the high-water mark keeps them.
+  // The bottom stack's end, for release().
+  std::uint32_t mark() const { return used_; }
+  // Frees the bottom allocations made after mark() returned `mark` (a pass's scratch buffers,
+  // as a stack); the high-water marks keep them. The top allocations stay.
   void release(std::uint32_t mark);
 
   std::uint32_t capacity() const { return capacity_; }
   std::uint32_t reserve() const { return reserve_; }
-  // Bytes in use now, the reserve included.
-  std::uint32_t used() const { return used_; }
+  // Bytes in use now, the reserve and both stacks included.
+  std::uint32_t used() const { return used_ + (capacity_ - top_); }
   // Most bytes ever in use since construction, the reserve included.
   std::uint32_t highWater() const { return highWater_; }
+  // Most bytes in use since the last reset() (the current job's high-water mark).
+  std::uint32_t jobHighWater() const { return jobHighWater_; }
 
   // True when `buffer` lies inside the allocations of the current job.
   bool holds(const LsBuffer& buffer) const;
@@ -89,8 +97,13 @@ class LocalStore {
 
   std::uint32_t capacity_;
   std::uint32_t reserve_;
-  std::uint32_t used_;
+  void noteUse();
+  std::string overflowMessage(const std::string& name, std::size_t bytes, std::size_t align) const;
+
+  std::uint32_t used_;  // end of the bottom stack
+  std::uint32_t top_;   // start of the top stack
   std::uint32_t highWater_;
+  std::uint32_t jobHighWater_;
   std::unique_ptr<Line[]> storage_;
 };
 

@@ -23,6 +23,37 @@ TEST(LocalStore, ReserveIsTakenFirstAndBuffersAreAligned) {
   EXPECT_EQ(ls.used(), c.lsAddress + 128);
 }
 
+TEST(LocalStore, TheTopStackGrowsDownAndMeetsTheBottomAsAnOverflow) {
+  LocalStore ls(LocalStoreConfig{64 * kKiB, 32 * kKiB});
+  const LsBuffer low = ls.allocate("low", 1000, 128);
+  const std::uint32_t mark = ls.mark();
+  const LsBuffer high = ls.allocateTop("high", 300, 128);
+  EXPECT_EQ(high.lsAddress % 128, 0u);
+  EXPECT_LE(high.lsAddress + high.size, 64 * kKiB);
+  EXPECT_GT(high.lsAddress, 64 * kKiB - 512);
+  EXPECT_EQ(ls.used(), low.lsAddress + 1000 + (64 * kKiB - high.lsAddress));
+  EXPECT_TRUE(ls.holds(high));
+  ls.span<std::byte>(high)[0] = std::byte{7};
+  // Scratch released from the bottom leaves the top alone.
+  const LsBuffer scratch = ls.allocate("scratch", 2000);
+  ls.release(mark);
+  EXPECT_FALSE(ls.holds(scratch));
+  EXPECT_TRUE(ls.holds(high));
+  EXPECT_EQ(ls.span<std::byte>(high)[0], std::byte{7});
+  // What is between the stacks is all there is.
+  const std::uint32_t between = high.lsAddress - ls.mark();
+  EXPECT_THROW(ls.allocate("too big", between + 1), LocalStoreOverflow);
+  EXPECT_THROW(ls.allocateTop("too big", between + 1), LocalStoreOverflow);
+  ls.allocateTop("fits", between / 2, 16);
+  EXPECT_LE(ls.jobHighWater(), ls.capacity());
+  EXPECT_GE(ls.jobHighWater(), ls.used());
+  ls.reset();
+  EXPECT_FALSE(ls.holds(high));
+  EXPECT_EQ(ls.used(), ls.reserve());
+  EXPECT_EQ(ls.jobHighWater(), ls.reserve());
+  EXPECT_GT(ls.highWater(), ls.reserve());
+}
+
 TEST(LocalStore, BaseIsQuadwordAlignedOnTheHost) {
   LocalStore ls;
   const LsBuffer a = ls.allocate("a", 64, 128);
