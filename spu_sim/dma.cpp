@@ -245,6 +245,13 @@ void Mfc::waitTags(std::uint32_t tagMask) {
   append(TraceOp{JobPhase::Body, WaitTagsOp{tagMask}});
 }
 
+void Mfc::markNextJobPrefetch() {
+  requireJob("markNextJobPrefetch");
+  if (inPrefetchableInput_)
+    throw std::logic_error("Mfc::markNextJobPrefetch inside a PrefetchableInput scope");
+  trace_.nextJobPrefetchOp = trace_.ops.size();
+}
+
 void Mfc::recordCompute(std::uint64_t cycles, std::string_view label) {
   requireJob("recordCompute");
   if (cycles == 0) return;

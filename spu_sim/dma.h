@@ -67,6 +67,11 @@ class Mfc {
   // Blocks (in simulated time) until every command in the masked tag groups is complete.
   void waitTags(std::uint32_t tagMask);
 
+  // Marks the point of the body from which the next job's prefetchable input may be issued
+  // (JobTrace::nextJobPrefetchOp): where this job has stopped using one of its input buffer
+  // sets. Without a mark: the start of the body.
+  void markNextJobPrefetch();
+
   // Appends a compute segment of `cycles` SPU cycles to the trace.
   void recordCompute(std::uint64_t cycles, std::string_view label);
 

@@ -1,6 +1,7 @@
 // What one job's functional run did, in program order: the input of the timing replay.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -70,6 +71,10 @@ struct JobTrace {
   JobDmaStats stats;
   std::uint32_t lsBytesUsed = 0;           // local store in use at the end, reserve included
   std::uint32_t prefetchInputLsBytes = 0;  // LS bytes the prefetchable gets write into
+  // The op before which the replay issues the next job's prefetchable input on the same SPU
+  // (Mfc::markNextJobPrefetch): a job over several tiles frees an input buffer set only when
+  // its last tile begins. At or before the first body op: the body's start.
+  std::size_t nextJobPrefetchOp = 0;
 };
 
 }  // namespace aof::spu

@@ -122,7 +122,15 @@ class Replay {
     std::size_t job;  // Ops: whose ops; Fetch: the job whose body follows (kNoJob for the first)
     JobPhase phase;
     bool first;
+    // Ops: the part of the phase's ops to run, [from, to); kWholePhase: all of them.
+    std::size_t from = kWholePhase, to = kWholePhase;
   };
+  static constexpr std::size_t kWholePhase = std::numeric_limits<std::size_t>::max();
+
+  // Where job's body lets the next job's prefetchable input be issued (JobTrace).
+  std::size_t nextPrefetchPoint(std::size_t job) const {
+    return std::clamp(traces_[job].nextJobPrefetchOp, bodyBegin_[job], traces_[job].ops.size());
+  }
   enum class Status { Ready, Busy, WaitingTags, WaitingQueue, WaitingDrain, Done };
   struct Spu {
     Status status = Status::Ready;
@@ -160,8 +168,14 @@ class Replay {
       if (action.first) {
         if (job != kNoJob) follow = {prefetch, Action{Action::Fetch, job, JobPhase::Body, false}};
       } else if (job != kNoJob) {
-        follow = {prefetch, Action{Action::Ops, action.job, JobPhase::Body, false},
-                  Action{Action::Fetch, job, JobPhase::Body, false}};
+        // The body of action.job up to its prefetch point, the next job's prefetch, the rest.
+        const std::size_t begin = bodyBegin_[action.job], point = nextPrefetchPoint(action.job);
+        if (point > begin)
+          follow.push_back(Action{Action::Ops, action.job, JobPhase::Body, false, begin, point});
+        follow.push_back(prefetch);
+        follow.push_back(Action{Action::Ops, action.job, JobPhase::Body, false, point,
+                                traces_[action.job].ops.size()});
+        follow.push_back(Action{Action::Fetch, job, JobPhase::Body, false});
       } else {
         follow = {Action{Action::Ops, action.job, JobPhase::Body, false},
                   Action{Action::Drain, action.job, JobPhase::Body, false}};
@@ -225,12 +239,14 @@ class Replay {
     const JobTrace& trace = traces_[action.job];
     JobTiming& timing = timeline_.jobs[action.job];
     const bool body = action.phase == JobPhase::Body;
-    const std::size_t begin = body ? bodyBegin_[action.job] : 0;
-    const std::size_t end = body ? trace.ops.size() : bodyBegin_[action.job];
+    const std::size_t phaseBegin = body ? bodyBegin_[action.job] : 0;
+    const std::size_t phaseEnd = body ? trace.ops.size() : bodyBegin_[action.job];
+    const std::size_t begin = action.from == kWholePhase ? phaseBegin : action.from;
+    const std::size_t end = action.to == kWholePhase ? phaseEnd : action.to;
     if (!spu.opsStarted) {
       spu.opsStarted = true;
       spu.opIndex = begin;
-      (body ? timing.start : timing.prefetchStart) = now_;
+      if (begin == phaseBegin) (body ? timing.start : timing.prefetchStart) = now_;
     }
     while (spu.opIndex < end) {
       const TraceOp& traceOp = trace.ops[spu.opIndex];
@@ -263,7 +279,7 @@ class Replay {
       }
       ++spu.opIndex;
     }
-    (body ? timing.end : timing.prefetchEnd) = now_;
+    if (end == phaseEnd) (body ? timing.end : timing.prefetchEnd) = now_;
     spu.opsStarted = false;
     return true;
   }

@@ -151,6 +151,27 @@ TEST(Timing, DoubleBufferingHidesTheNextJobsInput) {
   EXPECT_LT(overlapped.frameCycles, sequential.frameCycles - 5000);
 }
 
+TEST(Timing, TheNextJobsPrefetchWaitsForItsMarkInTheBody) {
+  // Job 0 works on two tiles: its second tile's input arrives during the first; only when the
+  // second begins (op 4) is an input set free for job 1's prefetch.
+  auto twoTiles = [](std::size_t mark) {
+    JobTrace t = job({prefetchGet(kBase, 16384), get(kBase + 16384, 16384, 6), wait(1),
+                      compute(5000), wait(1u << 6), compute(5000)});
+    t.nextJobPrefetchOp = mark;
+    return t;
+  };
+  const JobTrace next = job({prefetchGet(kBase + 65536, 16384), wait(1), compute(100)});
+  const Timeline marked = simulate({twoTiles(4), next}, spus(1));
+  EXPECT_GE(marked.jobs[1].prefetchStart, marked.jobs[0].start + 5000);
+  EXPECT_LE(marked.jobs[1].prefetchStart, marked.jobs[0].end - 5000);
+  EXPECT_GE(marked.jobs[0].end, marked.jobs[0].start + 10000);
+  const Timeline atStart = simulate({twoTiles(0), next}, spus(1));
+  EXPECT_LE(atStart.jobs[1].prefetchEnd, atStart.jobs[0].start);
+  // The mark moves when the next input is issued, not what the jobs do.
+  EXPECT_EQ(marked.jobs[0].computeCycles, atStart.jobs[0].computeCycles);
+  EXPECT_EQ(marked.jobs[1].computeCycles, atStart.jobs[1].computeCycles);
+}
+
 TEST(Timing, SeventeenthCommandStallsUntilAQueueEntryFrees) {
   std::vector<TraceOp> ops;
   for (int i = 0; i < 20; ++i) ops.push_back(get(kBase + 128 * i, 128));
