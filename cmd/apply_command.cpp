@@ -24,6 +24,7 @@ Action addApplyCommand(CLI::App& app) {
     double normalOffset = 0.5;
     int bench = 0;
     int spus = 6, tile = 64, lsKib = 256;
+    std::string jobTiles = "1x1";
     std::string trace, stats;
     bool countCycles = false, normalsOnDemand = false;
   };
@@ -54,6 +55,10 @@ Action addApplyCommand(CLI::App& app) {
       c->add_option("--spus", a->spus, "spu: simulated SPUs taking tile jobs (1..64)")
           ->capture_default_str(),
       c->add_option("--tile", a->tile, "spu: tile size in pixels (a multiple of 4 in 8..256)")
+          ->capture_default_str(),
+      c->add_option("--job-tiles", a->jobTiles,
+                    "spu: tiles per job, WxH or N (= Nx1), each 1..16; a job fetches a field "
+                    "once for all its tiles")
           ->capture_default_str(),
       c->add_option("--ls-kib", a->lsKib,
                     "spu: local store per SPU in KiB (32 of it are code and stack)")
@@ -101,6 +106,17 @@ Action addApplyCommand(CLI::App& app) {
         throw Error(
             "--ls-kib must be above the 32 KiB code-and-stack reserve and at most 65536, got " +
             std::to_string(a->lsKib));
+      {
+        unsigned w = 0, h = 1;
+        char x = 0, rest = 0;
+        const int n = std::sscanf(a->jobTiles.c_str(), "%u%c%u%c", &w, &x, &h, &rest);
+        if (!((n == 1) || (n == 3 && x == 'x')) || w < 1 || w > 16 || h < 1 || h > 16 ||
+            a->jobTiles.find_first_not_of("0123456789x") != std::string::npos)
+          throw Error("--job-tiles '" + a->jobTiles +
+                      "': expected WxH or N with each in 1..16 (tiles per job)");
+        spuOptionValues.jobTilesX = w;
+        spuOptionValues.jobTilesY = h;
+      }
       spuOptionValues.spus = static_cast<uint32_t>(a->spus);
       spuOptionValues.tile = static_cast<uint32_t>(a->tile);
       spuOptionValues.lsKib = static_cast<uint32_t>(a->lsKib);

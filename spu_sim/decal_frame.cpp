@@ -62,7 +62,7 @@ void layOutDecals(FrameMemory& frame, const apply::FieldSet& fields,
   D = DecalLayout{};
   D.onSelf = settings.decalOnSelf;
   D.count = static_cast<std::uint32_t>(decalOfEntry.size());
-  D.tileHasDecal.assign(L.jobCount(), 0);
+  D.tileHasDecal.assign(L.tileCount(), 0);
   if (D.count == 0) return;
   D.cullTableEa = mm.allocate("decal cull table", D.count * sizeof(FieldCullRecord));
   D.evalTableEa = mm.allocate("decal records", D.count * sizeof(DecalEvalRecord));
@@ -102,7 +102,7 @@ void layOutDecals(FrameMemory& frame, const apply::FieldSet& fields,
     r.blocksEa = blocksEa;
     r.decal = c.field;
 
-    for (std::uint32_t j = 0; j < L.jobCount(); ++j) {
+    for (std::uint32_t j = 0; j < L.tileCount(); ++j) {
       const std::int64_t x0 = std::int64_t{j % L.tilesX()} * L.tile,
                          y0 = std::int64_t{j / L.tilesX()} * L.tile;
       if (c.screenX0 < x0 + L.tile && c.screenX1 > x0 && c.screenY0 < y0 + L.tile &&

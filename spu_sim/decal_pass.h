@@ -19,7 +19,7 @@
 namespace aof::spu {
 
 struct DecalTile {
-  std::uint32_t job = 0, x0 = 0, y0 = 0, width = 0, height = 0;
+  std::uint32_t tile = 0, x0 = 0, y0 = 0, width = 0, height = 0;
   DepthBounds bounds;
   TileFrustum frustum;
 };

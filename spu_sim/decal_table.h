@@ -36,11 +36,11 @@ struct DecalLayout {
   std::uint32_t count = 0;  // table entries
   Ea cullTableEa = 0, evalTableEa = 0;
   bool onSelf = false;  // ApplySettings::decalOnSelf
-  // Per job: 1 where some decal's screen rectangle overlaps the tile (the PPU's binning).
+  // Per tile: 1 where some decal's screen rectangle overlaps it (the PPU's binning).
   std::vector<std::uint8_t> tileHasDecal;
 
-  bool reaches(std::uint32_t job) const {
-    return job < tileHasDecal.size() && tileHasDecal[job] != 0;
+  bool reaches(std::uint32_t tile) const {
+    return tile < tileHasDecal.size() && tileHasDecal[tile] != 0;
   }
 };
 

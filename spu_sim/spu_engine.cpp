@@ -18,6 +18,9 @@ void validate(const SpuEngineOptions& o) {
   if (o.tile < 8 || o.tile > 256 || o.tile % 4 != 0)
     throw std::invalid_argument("--tile must be a multiple of 4 in 8..256, got " +
                                 std::to_string(o.tile));
+  if (o.jobTilesX < 1 || o.jobTilesX > 16 || o.jobTilesY < 1 || o.jobTilesY > 16)
+    throw std::invalid_argument("--job-tiles must be WxH with W and H in 1..16, got " +
+                                std::to_string(o.jobTilesX) + "x" + std::to_string(o.jobTilesY));
   if (o.lsKib < 1 || o.lsKib > 65536)
     throw std::invalid_argument("--ls-kib must be in 1..65536, got " + std::to_string(o.lsKib));
   if (o.reserveKib >= o.lsKib)
@@ -29,13 +32,13 @@ void validate(const SpuEngineOptions& o) {
 
 namespace {
 
-// The PPU's estimate of each job's work: the pixels of the tile that the fields' screen
+// The PPU's estimate of each tile's work: the pixels of the tile that the fields' screen
 // rectangles cover (the same rectangles the jobs cull with).
 std::vector<std::uint64_t> tileEstimates(const FrameLayout& layout,
                                          std::span<const FieldCullRecord> table) {
-  const std::uint32_t jobs = layout.jobCount();
-  std::vector<std::uint64_t> estimate(jobs, 0);
-  for (std::uint32_t j = 0; j < jobs; ++j) {
+  const std::uint32_t tiles = layout.tileCount();
+  std::vector<std::uint64_t> estimate(tiles, 0);
+  for (std::uint32_t j = 0; j < tiles; ++j) {
     const std::int64_t x0 = std::int64_t{j % layout.tilesX()} * layout.tile;
     const std::int64_t y0 = std::int64_t{j / layout.tilesX()} * layout.tile;
     const std::int64_t x1 = std::min<std::int64_t>(x0 + layout.tile, layout.width);
@@ -84,25 +87,30 @@ void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields,
   frame_ = layOutFrame(gbuffer, fields, settings, options_.tile);
   frame_->layout.prefetchNormals = options_.prefetchNormals;
   FrameLayout& layout = frame_->layout;
+  layout.jobTilesX = options_.jobTilesX;
+  layout.jobTilesY = options_.jobTilesY;
   valid_.assign(gbuffer.pixels(), 0.0f);
   for (std::size_t i = 0; i < gbuffer.pixels(); ++i) {
     glm::dvec3 n;
     valid_[i] = apply::receiverAt(gbuffer, i, &n) ? 1.0f : 0.0f;
   }
-  estimates_.assign(layout.jobCount(), 0);
+  std::vector<std::uint64_t> perTile(layout.tileCount(), 0);
   if (layout.fieldCount > 0)
-    estimates_ = tileEstimates(
+    perTile = tileEstimates(
         layout,
         frame_->memory.hostSpan<FieldCullRecord>(layout.cullTableEa).first(layout.fieldCount));
   if (layout.decals.count > 0) {  // the decals' rectangles weigh in like the fields'
     const std::vector<std::uint64_t> decals =
         tileEstimates(layout, frame_->memory.hostSpan<FieldCullRecord>(layout.decals.cullTableEa)
                                   .first(layout.decals.count));
-    for (std::size_t j = 0; j < decals.size(); ++j) estimates_[j] += decals[j];
+    for (std::size_t t = 0; t < decals.size(); ++t) perTile[t] += decals[t];
   }
   layout.tileCandidates.clear();
   if (options_.binTiles)
-    for (std::uint64_t e : estimates_) layout.tileCandidates.push_back(e > 0);
+    for (std::uint64_t e : perTile) layout.tileCandidates.push_back(e > 0);
+  estimates_.assign(layout.jobCount(), 0);
+  for (std::uint32_t j = 0; j < layout.jobCount(); ++j)
+    for (std::uint32_t t : layout.tilesOfJob(j)) estimates_[j] += perTile[t];
   const Occlusion model = frame_->layout.settings.model;
   if (!options_.countCycles && (!costs_ || costs_->model != model))
     costs_ = KernelCosts::calibrate(model);
@@ -132,8 +140,12 @@ void SpuEngine::run(AoImage& out) {
     NativeMachine& native = spu.native;
     CountingMachine& counting = spu.counting;
     for (std::uint32_t j; !failed && (j = next++) < jobs;) {
-      const std::string label = "tile (" + std::to_string(j % layout.tilesX()) + "," +
-                                std::to_string(j / layout.tilesX()) + ")";
+      const std::uint32_t first = layout.tilesOfJob(j).front();
+      std::string label = "tile (" + std::to_string(first % layout.tilesX()) + "," +
+                          std::to_string(first / layout.tilesX()) + ")";
+      if (layout.jobTilesX * layout.jobTilesY > 1)
+        label = "job " + std::to_string(j) + ": " + std::to_string(layout.tilesOfJob(j).size()) +
+                " tiles from " + label.substr(5);
       try {
         mfc.beginJob(label);
         summaries[j] = options_.countCycles
@@ -143,6 +155,10 @@ void SpuEngine::run(AoImage& out) {
       } catch (const LocalStoreOverflow& e) {
         errors[j] = std::make_exception_ptr(LocalStoreOverflow(
             "spu engine: " + label + " with --tile " + std::to_string(options_.tile) +
+            (layout.jobTilesX * layout.jobTilesY > 1
+                 ? " --job-tiles " + std::to_string(layout.jobTilesX) + "x" +
+                       std::to_string(layout.jobTilesY)
+                 : std::string()) +
             " and --ls-kib " + std::to_string(options_.lsKib) + ": " + e.what()));
       } catch (...) {
         errors[j] = std::current_exception();
@@ -209,6 +225,8 @@ void SpuEngine::replay() const {
   for (std::uint32_t k = 0; k < jobs; ++k) inTileOrder[order[k]] = std::move(stats_.jobs[k]);
   stats_.jobs = std::move(inTileOrder);
   stats_.tile = options_.tile;
+  stats_.jobTilesX = options_.jobTilesX;
+  stats_.jobTilesY = options_.jobTilesY;
   stats_.width = layout.width;
   stats_.height = layout.height;
   stats_.lsBytes = store.capacityBytes;

@@ -25,6 +25,9 @@ namespace aof::spu {
 struct SpuEngineOptions {
   std::uint32_t spus = 6;
   std::uint32_t tile = 64;  // pixels, a multiple of 4 in 8..256
+  // A job covers jobTilesX x jobTilesY tiles and fetches each field's record and whole
+  // texture once for all of them (--job-tiles WxH, each 1..16).
+  std::uint32_t jobTilesX = 1, jobTilesY = 1;
   std::uint32_t lsKib = 256;
   std::uint32_t reserveKib = 32;  // code and stack
   double clockGhz = 3.2;
@@ -37,12 +40,12 @@ struct SpuEngineOptions {
   // 60% of the G-buffer traffic of the tiles without fields and makes the others wait once.
   bool prefetchNormals = true;
   std::uint32_t hostThreads = 0;  // 0: min(spus, host cores)
-  // The SPUs take the jobs in the order of the PPU's estimate (the pixels of the tile that the
-  // fields' screen rectangles cover): a heaviest job per SPU, the jobs no field reaches, then
-  // the rest heaviest first (spu_engine.cpp, jobOrder); false: tile order.
+  // The SPUs take the jobs in the order of the PPU's estimate (the pixels of the job's tiles
+  // that the fields' and decals' screen rectangles cover): a heaviest job per SPU, the jobs no
+  // field reaches, then the rest heaviest first (spu_engine.cpp, jobOrder); false: tile order.
   bool orderJobs = true;
-  // A job whose tile no field's screen rectangle reaches fetches nothing and writes 255s (the
-  // PPU bins the rectangles into the job list); false: every job fetches and culls.
+  // A tile that no field's or decal's screen rectangle reaches fetches nothing and gets 255s
+  // (the PPU bins the rectangles into the job list); false: every tile fetches and culls.
   bool binTiles = true;
 };
 

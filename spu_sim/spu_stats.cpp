@@ -44,8 +44,12 @@ SpuFrameStats::Totals SpuFrameStats::totals() const {
   Totals t;
   for (const SpuJobStats& j : jobs) {
     ++t.jobs;
-    t.emptyTiles += j.tile.empty;
-    t.tilesWithFields += j.tile.texturePieces > 0;
+    t.tiles += j.tile.tiles;
+    t.emptyTiles += j.tile.emptyTiles;
+    t.tilesWithFields += j.tile.tilesWithFields;
+    t.texturesReused += j.tile.texturesReused;
+    t.recordsReused += j.tile.recordsReused;
+    t.textureBytesReused += j.tile.textureBytesReused;
     t.fieldPieces += j.tile.texturePieces;
     t.streamedFields += j.tile.fieldsStreamed;
     t.dmaBytesIn += j.dmaBytesIn;
@@ -57,7 +61,7 @@ SpuFrameStats::Totals SpuFrameStats::totals() const {
     t.dmaWaitCycles += j.dmaWaitCycles;
     t.evaluateCycles += j.evaluateCycles;
     t.pixelFieldsEvaluated += j.tile.pixelFieldsEvaluated;
-    t.tilesWithDecals += j.tile.decalsApplied > 0;
+    t.tilesWithDecals += j.tile.tilesWithDecals;
     t.decalBlocksFetched += j.tile.decalBlocksFetched;
     t.decalBlockBytes += j.tile.decalBlockBytes;
     t.decalDmaBytes += j.tile.decalBlockBytes + j.tile.decalTableBytes;
@@ -75,6 +79,7 @@ nlohmann::json toJson(const SpuFrameStats& s) {
   for (const SpuJobStats& j : s.jobs)
     jobs.push_back({{"label", j.label},
                     {"tile", {j.tile.x0, j.tile.y0, j.tile.width, j.tile.height}},
+                    {"tiles", j.tile.tiles},
                     {"spu", j.spu},
                     {"empty", j.tile.empty},
                     {"fields_tested", j.tile.fieldsTested},
@@ -82,6 +87,9 @@ nlohmann::json toJson(const SpuFrameStats& s) {
                     {"fields_streamed", j.tile.fieldsStreamed},
                     {"texture_pieces", j.tile.texturePieces},
                     {"texture_bytes", j.tile.textureBytes},
+                    {"textures_reused", j.tile.texturesReused},
+                    {"texture_bytes_reused", j.tile.textureBytesReused},
+                    {"records_reused", j.tile.recordsReused},
                     {"ls_high_water_bytes", j.lsHighWater},
                     {"dma_bytes_in", j.dmaBytesIn},
                     {"dma_bytes_out", j.dmaBytesOut},
@@ -116,6 +124,7 @@ nlohmann::json toJson(const SpuFrameStats& s) {
   return {{"engine", "spu"},
           {"spus", s.spus},
           {"tile", s.tile},
+          {"job_tiles", {s.jobTilesX, s.jobTilesY}},
           {"image", {s.width, s.height}},
           {"ls_kib", s.lsBytes / 1024},
           {"reserve_kib", s.reserveBytes / 1024},
@@ -130,6 +139,7 @@ nlohmann::json toJson(const SpuFrameStats& s) {
           {"dma_wait_share", s.dmaWaitShare},
           {"totals",
            {{"jobs", t.jobs},
+            {"tiles", t.tiles},
             {"empty_tiles", t.emptyTiles},
             {"tiles_with_fields", t.tilesWithFields},
             {"field_pieces", t.fieldPieces},
@@ -137,6 +147,9 @@ nlohmann::json toJson(const SpuFrameStats& s) {
             {"dma_bytes_in", t.dmaBytesIn},
             {"dma_bytes_out", t.dmaBytesOut},
             {"texture_bytes", t.textureBytes},
+            {"textures_reused", t.texturesReused},
+            {"texture_bytes_reused", t.textureBytesReused},
+            {"records_reused", t.recordsReused},
             {"dma_commands", t.dmaCommands},
             {"dma_list_elements", t.dmaListElements},
             {"compute_cycles", t.computeCycles},

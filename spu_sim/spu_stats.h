@@ -27,6 +27,7 @@ struct SpuJobStats {
 
 struct SpuFrameStats {
   std::uint32_t spus = 0, tile = 0, width = 0, height = 0;
+  std::uint32_t jobTilesX = 1, jobTilesY = 1;
   std::uint32_t lsBytes = 0, reserveBytes = 0;
   double clockHz = 0;
   std::uint32_t fieldsLoaded = 0, fieldsInTable = 0;
@@ -37,9 +38,12 @@ struct SpuFrameStats {
   std::vector<SpuTiming> perSpu;
 
   struct Totals {
-    std::uint32_t jobs = 0, emptyTiles = 0, tilesWithFields = 0;
+    std::uint32_t jobs = 0, tiles = 0, emptyTiles = 0, tilesWithFields = 0;
     std::uint32_t fieldPieces = 0, streamedFields = 0;
     std::uint64_t dmaBytesIn = 0, dmaBytesOut = 0, textureBytes = 0;
+    // Whole textures and records that a later tile of a job used again instead of fetching.
+    std::uint32_t texturesReused = 0, recordsReused = 0;
+    std::uint64_t textureBytesReused = 0;
     std::uint32_t dmaCommands = 0, dmaListElements = 0;
     double computeCycles = 0, dmaWaitCycles = 0;
     double evaluateCycles = 0;

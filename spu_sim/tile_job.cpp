@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <optional>
 #include <sstream>
 
 #include "spu_sim/block_cull.h"
@@ -12,10 +14,11 @@
 namespace aof::spu {
 namespace {
 
-constexpr std::uint32_t kTagInputs = 0;
+// Tags of the two G-buffer input sets, of the two AO-byte buffers, and of the texture slots.
+constexpr std::uint32_t kTagInputs[2] = {0, 6};
 constexpr std::uint32_t kTagFieldInputs = 1;  // normals, classes, records
 constexpr std::uint32_t kTagTexture = 2;      // and 3: the two texture slots
-constexpr std::uint32_t kTagOutput = 4;
+constexpr std::uint32_t kTagOutput[2] = {4, 5};
 
 std::uint32_t roundUp(std::uint32_t v, std::uint32_t a) {
   return (v + a - 1) / a * a;
@@ -76,40 +79,44 @@ struct Survivor {
   std::uint32_t textureBytes;
 };
 
-struct Piece {
-  std::uint32_t survivor;
-  TextureWindow window;
-  bool whole;
-};
-
 std::string fieldName(std::span<const std::string> names, std::uint32_t entry) {
   return entry < names.size() ? names[entry] : "field " + std::to_string(entry);
 }
 
-// The AO bytes out, left in flight: the next tile does not wait for them.
-void putAoBytes(Mfc& mfc, const FrameLayout& frame, const TileGeometry& g,
-                const LsBuffer& aoBytes) {
+// The AO bytes out, left in flight: the next tile does not wait for them. A row that is not
+// whole quadwords cannot follow the previous one in a single list (LS and EA must agree mod
+// 16 element by element): then each row is its own list.
+bool aoRowsInOneList(const TileGeometry& g) {
+  return g.aoLead == 0 && g.width % 16 == 0;
+}
+
+std::vector<DmaListElement> aoRowPieces(const FrameLayout& frame, const TileGeometry& g,
+                                        std::uint32_t r) {
+  std::vector<DmaListElement> row;
+  appendAlignedPieces(row, frame.aoEa + Ea{g.y0 + r} * frame.aoPitch + g.x0, g.width);
+  return row;
+}
+
+std::uint32_t aoListElements(const FrameLayout& frame, const TileGeometry& g) {
+  return aoRowsInOneList(g)
+             ? g.height
+             : g.height * static_cast<std::uint32_t>(aoRowPieces(frame, g, 0).size());
+}
+
+void putAoBytes(Mfc& mfc, const FrameLayout& frame, const TileGeometry& g, const LsBuffer& aoBytes,
+                const LsBuffer& aoList, std::uint32_t tag) {
   LocalStore& ls = mfc.localStore();
   const Ea aoRow0 = frame.aoEa + Ea{g.y0} * frame.aoPitch + g.x0;
-  if (g.aoLead == 0 && g.width % 16 == 0) {
-    const LsBuffer aoList = ls.allocate("AO DMA list", g.height * sizeof(DmaListElement), 16);
+  if (aoRowsInOneList(g)) {
     std::vector<DmaListElement> list;
     for (std::uint32_t r = 0; r < g.height; ++r)
       list.push_back({g.width, lowWord(aoRow0 + Ea{r} * frame.aoPitch)});
-    mfc.putl(aoBytes, 0, highWord(aoRow0), placeList(ls, aoList, 0, list), kTagOutput, "AO bytes");
+    mfc.putl(aoBytes, 0, highWord(aoRow0), placeList(ls, aoList, 0, list), tag, "AO bytes");
   } else {
-    // A row that is not whole quadwords cannot follow the previous one in a single list
-    // (LS and EA must agree mod 16 element by element): one list per row.
-    std::vector<DmaListElement> row;
-    appendAlignedPieces(row, aoRow0, g.width);
-    const std::uint32_t perRow = static_cast<std::uint32_t>(row.size());
-    const LsBuffer aoList =
-        ls.allocate("AO DMA lists", g.height * perRow * sizeof(DmaListElement), 16);
     for (std::uint32_t r = 0; r < g.height; ++r) {
-      row.clear();
-      appendAlignedPieces(row, aoRow0 + Ea{r} * frame.aoPitch, g.width);
+      const std::vector<DmaListElement> row = aoRowPieces(frame, g, r);
       mfc.putl(aoBytes, r * g.aoStride + g.aoLead, highWord(aoRow0),
-               placeList(ls, aoList, r * perRow, row), kTagOutput,
+               placeList(ls, aoList, r * static_cast<std::uint32_t>(row.size()), row), tag,
                "AO bytes row " + std::to_string(r));
     }
   }
@@ -209,106 +216,246 @@ std::vector<DmaListElement> textureWindowElements(const FieldEvalRecord& field,
   return out;
 }
 
-template <SpuMachine B>
-TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,
-                          const KernelCosts* costs, std::span<const std::string> fieldNames) {
-  Unrolled<B, kUnroll> m(machine);
-  Segments<B> segment(machine, mfc, costs);
-  LocalStore& ls = mfc.localStore();
-  const TileGeometry g = tileGeometry(frame, job);
-  TileJobSummary summary;
-  summary.x0 = g.x0;
-  summary.y0 = g.y0;
-  summary.width = g.width;
-  summary.height = g.height;
+namespace {
 
-  // ---- no field's screen rectangle reaches the tile (the PPU's binning, one flag in the job's
-  // parameters): nothing to fetch, cull or evaluate, and every AO byte is 255.
-  if (!frame.tileCandidates.empty() && !frame.tileCandidates[job] && !frame.decals.reaches(job)) {
-    summary.noCandidates = true;
-    const LsBuffer aoBytes = ls.allocate("AO bytes", (g.height + g.spareRows) * g.aoStride, 128);
-    ls.allocate("AO bytes (previous tile, in flight)", g.height * g.aoStride, 128);
-    TileView view;
-    view.ao = ls.span<std::byte>(aoBytes);
-    view.rows = g.height;
-    view.aoStride = g.aoStride;
-    view.aoQuadwords = g.aoQuadwords;
-    segment(
-        "fill AO bytes", [&] { fillPass(m, view); },
+// The buffers of one tile's G-buffer input. A job has two sets: the tile it works on, and its
+// next tile's, arriving meanwhile (for the job's last tile, the next job's first).
+struct InputSet {
+  LsBuffer depth, normals, classes, lists;
+};
+
+// A field's record or whole texture kept in the top of the local store for the job's later
+// tiles (LocalStore::allocateTop).
+struct Resident {
+  LsBuffer buffer;
+  std::uint32_t offset = 0;  // of a record in its buffer
+};
+
+template <SpuMachine B>
+class JobProgram {
+ public:
+  JobProgram(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,
+             const KernelCosts* costs, std::span<const std::string> fieldNames)
+      : machine_(machine),
+        m_(machine),
+        segment_(machine, mfc, costs),
+        mfc_(mfc),
+        ls_(mfc.localStore()),
+        frame_(frame),
+        costs_(costs),
+        fieldNames_(fieldNames),
+        tiles_(frame.tilesOfJob(job)),
+        records_(frame.fieldCount),
+        textures_(frame.fieldCount) {}
+
+  TileJobSummary run();
+
+ private:
+  bool needsInput(std::uint32_t tile) const {
+    return frame_.tileCandidates.empty() || frame_.tileCandidates[tile] ||
+           frame_.decals.reaches(tile);
+  }
+  void allocateJobBuffers();
+  void getInput(const TileGeometry& g, const InputSet& set, std::uint32_t tag, bool prefetchable);
+  void runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag);
+  void fieldsOfTile(const TileGeometry& g, TileView& view, std::vector<Survivor>& survivors,
+                    bool laterTiles);
+  void putTile(const TileGeometry& g, TileView& view, std::size_t t, bool evaluated);
+  std::span<const DmaListElement> getNormalsOnDemand(const TileGeometry& g, TileView& view,
+                                                     std::span<const DmaListElement> more,
+                                                     const char* listName);
+
+  B& machine_;
+  Unrolled<B, kUnroll> m_;
+  Segments<B> segment_;
+  Mfc& mfc_;
+  LocalStore& ls_;
+  const FrameLayout& frame_;
+  const KernelCosts* costs_;
+  std::span<const std::string> fieldNames_;
+  std::vector<std::uint32_t> tiles_;
+  TileJobSummary summary_;
+
+  // Job-level buffers, sized for the job's largest tile.
+  InputSet inputs_[2];
+  LsBuffer cullTable_, acc_, aoBytes_[2], aoLists_[2];
+  std::uint32_t inputBytes_ = 0, classBytes_ = 0, cullBytes_ = 0;
+  // Per table entry: its record and whole texture, once a tile of the job fetched them.
+  std::vector<std::optional<Resident>> records_, textures_;
+  std::uint32_t residentBudget_ = 0, residentBytes_ = 0;  // whole textures kept for later tiles
+};
+
+template <SpuMachine B>
+void JobProgram<B>::allocateJobBuffers() {
+  std::uint32_t height = 0, inputStride = 0, classStride = 0, aoRows = 0, aoStride = 0,
+                accBytes = 0, aoElements = 0;
+  bool anyInput = false;
+  for (std::uint32_t tile : tiles_) {
+    const TileGeometry g = tileGeometry(frame_, tile);
+    height = std::max(height, g.height);
+    inputStride = std::max(inputStride, g.inputStride);
+    classStride = std::max(classStride, g.classStride);
+    aoRows = std::max(aoRows, g.height + g.spareRows);
+    aoStride = std::max(aoStride, g.aoStride);
+    accBytes = std::max(accBytes, (g.height + g.spareRows) * g.accStride);
+    aoElements = std::max(aoElements, aoListElements(frame_, g));
+    anyInput = anyInput || needsInput(tile);
+  }
+  if (anyInput) {
+    const bool prefetchNormals = frame_.prefetchNormals;
+    inputBytes_ = height * inputStride;
+    classBytes_ = height * classStride;
+    cullBytes_ = frame_.fieldCount * static_cast<std::uint32_t>(sizeof(FieldCullRecord));
+    const std::uint32_t listElements =
+        (prefetchNormals ? 3 : 1) * height + ceilDiv(cullBytes_, kMaxDmaTransferBytes);
+    for (int i = 0; i < 2; ++i) {
+      const std::string next = i == 0 ? "" : " (next tile)";
+      InputSet& set = inputs_[i];
+      set.depth = ls_.allocate("depth" + next, inputBytes_, 128);
+      if (prefetchNormals) {
+        set.normals = ls_.allocate("normals" + next, inputBytes_, 128);
+        set.classes = ls_.allocate("receiver classes" + next, classBytes_, 128);
+      }
+      if (cullBytes_) {
+        const LsBuffer table = ls_.allocate("field cull table" + next, cullBytes_, 128);
+        if (i == 0) cullTable_ = table;  // the other one is the next job's
+      }
+      set.lists = ls_.allocate("input DMA lists" + next, listElements * sizeof(DmaListElement), 16);
+    }
+    acc_ = ls_.allocate("AO product", accBytes, 128);
+  }
+  aoBytes_[0] = ls_.allocate("AO bytes", aoRows * aoStride, 128);
+  aoBytes_[1] = ls_.allocate("AO bytes (previous tile, in flight)", aoRows * aoStride, 128);
+  for (int i = 0; i < 2; ++i)
+    aoLists_[i] = ls_.allocate(i == 0 ? "AO DMA list" : "AO DMA list (previous tile, in flight)",
+                               aoElements * sizeof(DmaListElement), 16);
+  // Whole textures may stay for the job's later tiles in a quarter of what is left; the rest
+  // stays for each tile's scratch and texture slots.
+  if (tiles_.size() > 1) residentBudget_ = (ls_.capacity() - ls_.used()) / 4 / 128 * 128;
+}
+
+// The tile's depth (and normals and classes, when prefetched) a row per list element; with
+// the job's first input, the field cull table.
+template <SpuMachine B>
+void JobProgram<B>::getInput(const TileGeometry& g, const InputSet& set, std::uint32_t tag,
+                             bool prefetchable) {
+  const bool withNormals = frame_.prefetchNormals;
+  const bool withTable = prefetchable && cullBytes_ > 0;
+  std::vector<DmaListElement> lists;
+  auto appendRows = [&](Ea plane, std::uint32_t pitch, std::uint32_t rowBytes,
+                        std::uint32_t firstByte) {
+    for (std::uint32_t r = 0; r < g.height; ++r)
+      lists.push_back({rowBytes, lowWord(plane + Ea{g.y0 + r} * pitch + firstByte)});
+  };
+  appendRows(frame_.depthEa, frame_.depthPitch, g.inputStride, g.x0 * 4);
+  if (withNormals) {
+    appendRows(frame_.normalEa, frame_.normalPitch, g.inputStride, g.x0 * 4);
+    appendRows(frame_.classEa, frame_.classPitch, g.classStride, g.x0 * 2 - g.classLead);
+  }
+  if (withTable) appendChunks(lists, frame_.cullTableEa, cullBytes_);
+  const std::span<const DmaListElement> all = placeList(ls_, set.lists, 0, lists);
+  std::optional<Mfc::PrefetchableInput> scope;
+  if (prefetchable) scope.emplace(mfc_);
+  mfc_.getl(set.depth, 0, highWord(frame_.depthEa), all.subspan(0, g.height), tag, "depth");
+  if (withNormals) {
+    mfc_.getl(set.normals, 0, highWord(frame_.normalEa), all.subspan(g.height, g.height), tag,
+              "normals");
+    mfc_.getl(set.classes, 0, highWord(frame_.classEa), all.subspan(2 * g.height, g.height), tag,
+              "receiver classes");
+  }
+  if (withTable)
+    mfc_.getl(cullTable_, 0, highWord(frame_.cullTableEa),
+              all.subspan((withNormals ? 3 : 1) * g.height), tag, "field cull table");
+}
+
+template <SpuMachine B>
+TileJobSummary JobProgram<B>::run() {
+  {
+    const TileGeometry first = tileGeometry(frame_, tiles_.front());
+    const TileGeometry last = tileGeometry(frame_, tiles_.back());
+    summary_.x0 = first.x0;
+    summary_.y0 = first.y0;
+    summary_.width = last.x0 + last.width - first.x0;
+    summary_.height = last.y0 + last.height - first.y0;
+    summary_.tiles = static_cast<std::uint32_t>(tiles_.size());
+  }
+  allocateJobBuffers();
+
+  // Tiles that need their G-buffer take the two input sets in turn. The first one's input
+  // (and the cull table) is the job's prefetchable input; each later one is fetched while the
+  // one before it computes; when the last one begins, the other set is free for the next job.
+  std::vector<std::size_t> inputTiles;
+  for (std::size_t t = 0; t < tiles_.size(); ++t)
+    if (needsInput(tiles_[t])) inputTiles.push_back(t);
+  if (!inputTiles.empty())
+    getInput(tileGeometry(frame_, tiles_[inputTiles[0]]), inputs_[0], kTagInputs[0], true);
+
+  bool anyCandidates = false;
+  for (std::size_t t = 0, k = 0; t < tiles_.size(); ++t) {
+    const std::uint32_t mark = ls_.mark();
+    if (t >= 2) mfc_.waitTags(1u << kTagOutput[t % 2]);  // the AO bytes of tile t - 2 are out
+    if (k < inputTiles.size() && inputTiles[k] == t) {
+      if (k + 1 < inputTiles.size()) {
+        getInput(tileGeometry(frame_, tiles_[inputTiles[k + 1]]), inputs_[(k + 1) % 2],
+                 kTagInputs[(k + 1) % 2], false);
+      } else {
+        mfc_.markNextJobPrefetch();
+      }
+      runTile(t, inputs_[k % 2], kTagInputs[k % 2]);
+      anyCandidates = true;
+      ++k;
+    } else {
+      // No field's or decal's screen rectangle reaches the tile (the PPU's binning, a flag in
+      // the job's parameters): nothing to fetch, cull or evaluate, and every AO byte is 255.
+      const TileGeometry g = tileGeometry(frame_, tiles_[t]);
+      TileView view;
+      view.ao = ls_.span<std::byte>(aoBytes_[t % 2]);
+      view.rows = g.height;
+      view.aoStride = g.aoStride;
+      view.aoQuadwords = g.aoQuadwords;
+      putTile(g, view, t, false);
+    }
+    ls_.release(mark);
+  }
+  summary_.noCandidates = !anyCandidates;
+  summary_.empty = anyCandidates && summary_.emptyTiles == summary_.tiles;
+  summary_.lsHighWater = ls_.jobHighWater();
+  return summary_;
+}
+
+template <SpuMachine B>
+void JobProgram<B>::putTile(const TileGeometry& g, TileView& view, std::size_t t, bool evaluated) {
+  if (evaluated) {
+    segment_(
+        "pack AO bytes", [&] { packPass(m_, view); },
+        [&](const KernelCosts& k) {
+          return k.pack.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords);
+        });
+  } else {
+    segment_(
+        "fill AO bytes", [&] { fillPass(m_, view); },
         [&](const KernelCosts& k) {
           return k.fill.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords);
         });
-    putAoBytes(mfc, frame, g, aoBytes);
-    summary.lsHighWater = ls.used();
-    return summary;
   }
+  putAoBytes(mfc_, frame_, g, aoBytes_[t % 2], aoLists_[t % 2], kTagOutput[t % 2]);
+}
 
-  // ---- local store: the prefetchable inputs for this tile and the next (arriving meanwhile) --
-  const bool prefetchNormals = frame.prefetchNormals;
-  const std::uint32_t inputBytes = g.height * g.inputStride;
-  const std::uint32_t classBytes = g.height * g.classStride;
-  const std::uint32_t cullBytes =
-      frame.fieldCount * static_cast<std::uint32_t>(sizeof(FieldCullRecord));
-  const std::uint32_t inputListElements =
-      (prefetchNormals ? 3 : 1) * g.height + ceilDiv(cullBytes, kMaxDmaTransferBytes);
-  const LsBuffer depth = ls.allocate("depth", inputBytes, 128);
-  LsBuffer normals, classes;
-  if (prefetchNormals) {
-    normals = ls.allocate("normals", inputBytes, 128);
-    classes = ls.allocate("receiver classes", classBytes, 128);
-  }
-  const LsBuffer cullTable =
-      cullBytes ? ls.allocate("field cull table", cullBytes, 128) : LsBuffer{};
-  const LsBuffer inputLists =
-      ls.allocate("input DMA lists", inputListElements * sizeof(DmaListElement), 16);
-  ls.allocate("depth (next tile)", inputBytes, 128);
-  if (prefetchNormals) {
-    ls.allocate("normals (next tile)", inputBytes, 128);
-    ls.allocate("receiver classes (next tile)", classBytes, 128);
-  }
-  if (cullBytes) ls.allocate("field cull table (next tile)", cullBytes, 128);
-  ls.allocate("input DMA lists (next tile)", inputListElements * sizeof(DmaListElement), 16);
-  const LsBuffer acc = ls.allocate("AO product", (g.height + g.spareRows) * g.accStride, 128);
-  const LsBuffer aoBytes = ls.allocate("AO bytes", (g.height + g.spareRows) * g.aoStride, 128);
-  ls.allocate("AO bytes (previous tile, in flight)", g.height * g.aoStride, 128);
-
-  // One list element per row of a G-buffer plane.
-  auto appendRows = [&](std::vector<DmaListElement>& list, Ea plane, std::uint32_t pitch,
-                        std::uint32_t rowBytes, std::uint32_t firstByte) {
-    for (std::uint32_t r = 0; r < g.height; ++r)
-      list.push_back({rowBytes, lowWord(plane + Ea{g.y0 + r} * pitch + firstByte)});
-  };
-  auto appendNormalAndClassRows = [&](std::vector<DmaListElement>& list) {
-    appendRows(list, frame.normalEa, frame.normalPitch, g.inputStride, g.x0 * 4);
-    appendRows(list, frame.classEa, frame.classPitch, g.classStride, g.x0 * 2 - g.classLead);
-  };
-  auto getNormalsAndClasses = [&](std::span<const DmaListElement> lists, std::uint32_t tag) {
-    mfc.getl(normals, 0, highWord(frame.normalEa), lists.subspan(0, g.height), tag, "normals");
-    mfc.getl(classes, 0, highWord(frame.classEa), lists.subspan(g.height, g.height), tag,
-             "receiver classes");
-  };
-
-  // ---- prefetchable input: depth (and normals, classes) a row per list element; the cull table
-  {
-    std::vector<DmaListElement> lists;
-    appendRows(lists, frame.depthEa, frame.depthPitch, g.inputStride, g.x0 * 4);
-    if (prefetchNormals) appendNormalAndClassRows(lists);
-    if (cullBytes) appendChunks(lists, frame.cullTableEa, cullBytes);
-    const std::span<const DmaListElement> all = placeList(ls, inputLists, 0, lists);
-    const std::uint32_t planes = prefetchNormals ? 3 : 1;
-    Mfc::PrefetchableInput prefetch(mfc);
-    mfc.getl(depth, 0, highWord(frame.depthEa), all.subspan(0, g.height), kTagInputs, "depth");
-    if (prefetchNormals) getNormalsAndClasses(all.subspan(g.height, 2 * g.height), kTagInputs);
-    if (cullBytes)
-      mfc.getl(cullTable, 0, highWord(frame.cullTableEa), all.subspan(planes * g.height),
-               kTagInputs, "field cull table");
-  }
-  mfc.waitTags(1u << kTagInputs);
+template <SpuMachine B>
+void JobProgram<B>::runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag) {
+  const std::uint32_t tile = tiles_[t];
+  const TileGeometry g = tileGeometry(frame_, tile);
+  const bool prefetchNormals = frame_.prefetchNormals;
+  mfc_.waitTags(1u << inputTag);
 
   TileView view;
-  view.depth = ls.span<const std::byte>(depth);
-  view.acc = ls.span<std::byte>(acc);
-  view.ao = ls.span<std::byte>(aoBytes);
+  view.depth = ls_.span<const std::byte>(set.depth).first(g.height * g.inputStride);
+  if (prefetchNormals) {
+    view.normal = ls_.span<const std::byte>(set.normals).first(g.height * g.inputStride);
+    view.ids = ls_.span<const std::byte>(set.classes).first(g.height * g.classStride);
+  }
+  view.acc = ls_.span<std::byte>(acc_).first((g.height + g.spareRows) * g.accStride);
+  view.ao = ls_.span<std::byte>(aoBytes_[t % 2]).first((g.height + g.spareRows) * g.aoStride);
   view.rows = g.height;
   view.iterations = g.iterations;
   view.inputStride = g.inputStride;
@@ -320,34 +467,34 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
   view.aoQuadwords = g.aoQuadwords;
   view.x0 = static_cast<float>(g.x0);
   view.y0 = static_cast<float>(g.y0);
-  view.rayScaleX = frame.rayScaleX;
-  view.rayBiasX = frame.rayBiasX;
-  view.rayScaleY = frame.rayScaleY;
-  view.rayBiasY = frame.rayBiasY;
+  view.rayScaleX = frame_.rayScaleX;
+  view.rayBiasX = frame_.rayBiasX;
+  view.rayScaleY = frame_.rayScaleY;
+  view.rayBiasY = frame_.rayBiasY;
 
   DepthBounds bounds;
-  segment(
-      "depth bounds", [&] { bounds = depthBoundsPass(m, view); },
+  segment_(
+      "depth bounds", [&] { bounds = depthBoundsPass(m_, view); },
       [&](const KernelCosts& k) {
         return k.depthBounds.cycles(g.height, g.iterations) + (bounds.any ? 0 : k.emptyTile);
       });
-  summary.empty = !bounds.any;
+  if (!bounds.any) ++summary_.emptyTiles;
 
   // ---- cull: the screen rectangle, then the tile's frustum and depth range ----------------
   std::vector<Survivor> survivors;
-  if (bounds.any && frame.fieldCount > 0) {
-    summary.fieldsTested = frame.fieldCount;
-    const TileFrustum frustum = tileFrustum(frame, g, bounds);
-    const std::span<const FieldCullRecord> table = ls.span<const FieldCullRecord>(cullTable);
-    const std::span<const std::byte> tableBytes = ls.span<const std::byte>(cullTable);
+  if (bounds.any && frame_.fieldCount > 0) {
+    summary_.fieldsTested += frame_.fieldCount;
+    const TileFrustum frustum = tileFrustum(frame_, g, bounds);
+    const std::span<const FieldCullRecord> table = ls_.span<const FieldCullRecord>(cullTable_);
+    const std::span<const std::byte> tableBytes = ls_.span<const std::byte>(cullTable_);
     CullTally tally;
-    segment(
-        "cull " + std::to_string(frame.fieldCount) + " fields",
+    segment_(
+        "cull " + std::to_string(frame_.fieldCount) + " fields",
         [&] {
-          for (std::uint32_t e = 0; e < frame.fieldCount; ++e) {
+          for (std::uint32_t e = 0; e < frame_.fieldCount; ++e) {
             const PassRange range = passRange(table[e], g);
             const Cull c = tally.add(cullEntry(
-                m, range.rows() == 0,
+                m_, range.rows() == 0,
                 tableBytes.subspan(e * sizeof(FieldCullRecord), sizeof(FieldCullRecord)), frustum));
             if (c == Cull::Hit)
               survivors.push_back({e, range, {}, table[e].textureEa, table[e].textureBytes});
@@ -355,181 +502,256 @@ TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::u
         },
         [&](const KernelCosts& k) { return k.tileCull.cycles(tally); });
   }
-  summary.fieldsSurvived = static_cast<std::uint32_t>(survivors.size());
+  summary_.fieldsSurvived += static_cast<std::uint32_t>(survivors.size());
 
   // ---- cull the survivors again per block (kBlockRows rows by one iteration), against the
   // block's frustum and depth bounds: a field is evaluated only over the blocks it may touch.
   if (!survivors.empty()) {
     const CullTally tally =
-        cullPerBlock(m, segment, ls, g, view, ls.span<const std::byte>(cullTable), survivors,
+        cullPerBlock(m_, segment_, ls_, g, view, ls_.span<const std::byte>(cullTable_), survivors,
                      "block depth bounds", "fields");
-    summary.blocksTested = static_cast<std::uint32_t>(
+    summary_.blocksTested += static_cast<std::uint32_t>(
         tally.count(Cull::Outside) + tally.count(Cull::Missed) + tally.count(Cull::Hit));
-    summary.blocksCulled =
+    summary_.blocksCulled +=
         static_cast<std::uint32_t>(tally.count(Cull::Outside) + tally.count(Cull::Missed));
   }
 
-  // ---- AO decals (decal_pass.h), multiplied into the AO product before
-  // the fields take what is left of the store for their texture slots.
+  // ---- AO decals (decal_pass.h), multiplied into the AO product before the fields take what
+  // is left of the store for their texture slots.
   const DecalPassSummary decals =
-      runDecalPass(machine, mfc, frame,
-                   {job, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame, g, bounds)},
-                   view, costs, [&] {
+      runDecalPass(machine_, mfc_, frame_,
+                   {tile, g.x0, g.y0, g.width, g.height, bounds, tileFrustum(frame_, g, bounds)},
+                   view, costs_, [&] {
                      if (!prefetchNormals) {  // fetched on demand: a decal reached the tile
-                       normals = ls.allocate("normals", inputBytes, 128);
-                       classes = ls.allocate("receiver classes", classBytes, 128);
-                       const LsBuffer rowLists = ls.allocate(
-                           "decal normal DMA lists", 2 * g.height * sizeof(DmaListElement), 16);
-                       std::vector<DmaListElement> list;
-                       appendNormalAndClassRows(list);
-                       getNormalsAndClasses(placeList(ls, rowLists, 0, list), kTagFieldInputs);
-                       mfc.waitTags(1u << kTagFieldInputs);
+                       getNormalsOnDemand(g, view, {}, "decal normal DMA lists");
+                       mfc_.waitTags(1u << kTagFieldInputs);
                      }
-                     view.normal = ls.span<const std::byte>(normals);
-                     view.ids = ls.span<const std::byte>(classes);
                    });
-  summary.decalsSurvived = decals.decalsSurvived;
-  summary.decalBlockBytes = decals.blockBytes;
-  summary.decalsApplied = decals.decalsApplied;
-  summary.decalBlocksFetched = decals.blocksFetched;
-  summary.decalTableBytes = decals.tableBytes;
-  summary.decalCycles = decals.cycles;
-  summary.decalRectanglePixels = decals.rectanglePixels;
-  summary.decalPixelsEvaluated = decals.pixelsEvaluated;
-  const std::uint32_t decalPeak =
-      decals.lsPeak;  // its scratch is freed: the high-water mark keeps it
+  summary_.decalsSurvived += decals.decalsSurvived;
+  summary_.decalBlockBytes += decals.blockBytes;
+  summary_.decalsApplied += decals.decalsApplied;
+  summary_.tilesWithDecals += decals.decalsApplied > 0;
+  summary_.decalBlocksFetched += decals.blocksFetched;
+  summary_.decalTableBytes += decals.tableBytes;
+  summary_.decalCycles += decals.cycles;
+  summary_.decalRectanglePixels += decals.rectanglePixels;
+  summary_.decalPixelsEvaluated += decals.pixelsEvaluated;
 
-  // ---- a field survives: the survivors' records (and the normals and classes when they are
-  // fetched on demand: a tile with a field then waits for them once, a tile without one
-  // never moves them), then the textures.
-  if (!survivors.empty()) {
-    const std::uint32_t n = static_cast<std::uint32_t>(survivors.size());
-    const bool fetchRows = !prefetchNormals && view.normal.empty();  // not yet for a decal
+  const std::uint32_t piecesBefore = summary_.texturePieces;
+  if (!survivors.empty()) fieldsOfTile(g, view, survivors, t + 1 < tiles_.size());
+  const bool fieldsEvaluated = summary_.texturePieces > piecesBefore;
+  summary_.tilesWithFields += fieldsEvaluated;
+  putTile(g, view, t, fieldsEvaluated || decals.decalsApplied > 0);
+}
+
+// The tile's normals and classes, fetched only now that a field or decal needs them (with
+// --normals-on-demand), on tag kTagFieldInputs; `more` elements follow them in the same list
+// buffer, placed in the local store, and are returned for the caller's own command.
+template <SpuMachine B>
+std::span<const DmaListElement> JobProgram<B>::getNormalsOnDemand(
+    const TileGeometry& g, TileView& view, std::span<const DmaListElement> more,
+    const char* listName) {
+  const LsBuffer normals = ls_.allocate("normals", inputBytes_, 128);
+  const LsBuffer classes = ls_.allocate("receiver classes", classBytes_, 128);
+  const LsBuffer lists =
+      ls_.allocate(listName, (2 * g.height + more.size()) * sizeof(DmaListElement), 16);
+  std::vector<DmaListElement> list;
+  for (std::uint32_t r = 0; r < g.height; ++r)
+    list.push_back(
+        {g.inputStride, lowWord(frame_.normalEa + Ea{g.y0 + r} * frame_.normalPitch + g.x0 * 4)});
+  for (std::uint32_t r = 0; r < g.height; ++r)
+    list.push_back({g.classStride, lowWord(frame_.classEa + Ea{g.y0 + r} * frame_.classPitch +
+                                           g.x0 * 2 - g.classLead)});
+  list.insert(list.end(), more.begin(), more.end());
+  const std::span<const DmaListElement> all = placeList(ls_, lists, 0, list);
+  mfc_.getl(normals, 0, highWord(frame_.normalEa), all.subspan(0, g.height), kTagFieldInputs,
+            "normals");
+  mfc_.getl(classes, 0, highWord(frame_.classEa), all.subspan(g.height, g.height), kTagFieldInputs,
+            "receiver classes");
+  view.normal = ls_.span<const std::byte>(normals).first(g.height * g.inputStride);
+  view.ids = ls_.span<const std::byte>(classes).first(g.height * g.classStride);
+  return all.subspan(2 * g.height);
+}
+
+// The survivors' records (and the normals and classes when they are fetched on demand: a
+// tile with a field then waits for them once, a tile without one never moves them), then the
+// textures. What an earlier tile of the job fetched is still there: its records and whole
+// textures stay in the top of the store, a whole texture while the resident budget lasts.
+template <SpuMachine B>
+void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
+                                 std::vector<Survivor>& survivors, bool laterTiles) {
+  const std::uint32_t n = static_cast<std::uint32_t>(survivors.size());
+  std::vector<DmaListElement> recordList;
+  for (const Survivor& s : survivors) {
+    if (records_[s.entry]) {
+      ++summary_.recordsReused;
+      continue;
+    }
+    recordList.push_back({static_cast<std::uint32_t>(sizeof(FieldEvalRecord)),
+                          lowWord(frame_.evalTableEa + Ea{s.entry} * sizeof(FieldEvalRecord))});
+  }
+  const bool fetchRows = !frame_.prefetchNormals && view.normal.empty();  // not yet for a decal
+  if (fetchRows || !recordList.empty()) {
+    LsBuffer records;
+    if (!recordList.empty()) {
+      records = ls_.allocateTop("field records", recordList.size() * sizeof(FieldEvalRecord), 128);
+      std::uint32_t offset = 0;
+      for (const Survivor& s : survivors) {
+        if (records_[s.entry]) continue;
+        records_[s.entry] = Resident{records, offset};
+        offset += sizeof(FieldEvalRecord);
+      }
+    }
+    std::span<const DmaListElement> placed;
     if (fetchRows) {
-      normals = ls.allocate("normals", inputBytes, 128);
-      classes = ls.allocate("receiver classes", classBytes, 128);
+      placed = getNormalsOnDemand(g, view, recordList, "field input DMA lists");
+    } else {
+      const LsBuffer lists =
+          ls_.allocate("field input DMA lists", recordList.size() * sizeof(DmaListElement), 16);
+      placed = placeList(ls_, lists, 0, recordList);
     }
-    const std::uint32_t rowElements = fetchRows ? 2 * g.height : 0;
-    const LsBuffer records = ls.allocate("field records", n * sizeof(FieldEvalRecord), 128);
-    const LsBuffer fieldLists =
-        ls.allocate("field input DMA lists", (rowElements + n) * sizeof(DmaListElement), 16);
-    std::vector<DmaListElement> list;
-    if (fetchRows) appendNormalAndClassRows(list);
-    for (const Survivor& s : survivors)
-      list.push_back({static_cast<std::uint32_t>(sizeof(FieldEvalRecord)),
-                      lowWord(frame.evalTableEa + Ea{s.entry} * sizeof(FieldEvalRecord))});
-    const std::span<const DmaListElement> all = placeList(ls, fieldLists, 0, list);
-    if (fetchRows) getNormalsAndClasses(all, kTagFieldInputs);
-    mfc.getl(records, 0, highWord(frame.evalTableEa), all.subspan(rowElements), kTagFieldInputs,
-             "field records");
-    mfc.waitTags(1u << kTagFieldInputs);
-    view.normal = ls.span<const std::byte>(normals);
-    view.ids = ls.span<const std::byte>(classes);
-    const std::span<const FieldEvalRecord> fields = ls.span<const FieldEvalRecord>(records);
-    const std::span<const std::byte> recordBytes = ls.span<const std::byte>(records);
-    auto recordOf = [&](std::uint32_t s) {
-      return recordBytes.subspan(s * sizeof(FieldEvalRecord), sizeof(FieldEvalRecord));
-    };
+    if (!recordList.empty())
+      mfc_.getl(records, 0, highWord(frame_.evalTableEa), placed, kTagFieldInputs, "field records");
+    mfc_.waitTags(1u << kTagFieldInputs);
+  }
+  auto recordOf = [&](std::uint32_t s) {
+    const Resident& r = *records_[survivors[s].entry];
+    return ls_.span<const std::byte>(r.buffer).subspan(r.offset, sizeof(FieldEvalRecord));
+  };
+  auto fieldOf = [&](std::uint32_t s) {
+    FieldEvalRecord field;
+    std::memcpy(&field, recordOf(s).data(), sizeof field);
+    return field;
+  };
 
-    const LsBuffer textureLists[2] = {
-        ls.allocate("texture DMA list A", kMaxTextureListElements * sizeof(DmaListElement), 16),
-        ls.allocate("texture DMA list B", kMaxTextureListElements * sizeof(DmaListElement), 16)};
-    const std::uint32_t free = ls.capacity() - ls.used();
-    const std::uint32_t slotBudget = free > 256 ? (free - 256) / 256 * 128 : 0;
+  const LsBuffer textureLists[2] = {
+      ls_.allocate("texture DMA list A", kMaxTextureListElements * sizeof(DmaListElement), 16),
+      ls_.allocate("texture DMA list B", kMaxTextureListElements * sizeof(DmaListElement), 16)};
 
-    std::vector<Piece> pieces;
-    for (std::uint32_t s = 0; s < n; ++s) {
-      const FieldEvalRecord& field = fields[s];
-      const std::string name = fieldName(fieldNames, survivors[s].entry);
-      if (roundUp(field.textureBytes, 128) <= slotBudget) {
-        TextureWindow whole;
-        whole.y1 = whole.ownY1 = field.res[1] - 1;
-        whole.z1 = whole.ownZ1 = field.res[2] - 1;
-        whole.sliceBytes = field.slicePitch;
-        pieces.push_back({s, whole, true});
-        continue;
-      }
-      ++summary.fieldsStreamed;
-      TouchedVoxels touched;
-      segment(
-          name + ": touched voxels",
-          [&] {
-            touched = touchedVoxelsPass(m, view, recordOf(s), survivors[s].range, frame.settings);
-          },
-          [&](const KernelCosts& k) {
-            return k.touchedVoxels.cycles(survivors[s].range.rows(),
-                                          survivors[s].range.iterations()) +
-                   (touched.any ? 0 : k.untouchedField);
-          });
-      if (!touched.any) continue;  // no receiver of this tile inside the box: nothing to fetch
-      for (const TextureWindow& w : planTextureWindows(field, touched, slotBudget, name))
-        pieces.push_back({s, w, false});
+  // Whole textures for the job's later tiles: kept, or fetched now into the top of the store.
+  struct Piece {
+    std::uint32_t survivor;
+    TextureWindow window;
+    bool whole;
+    std::optional<LsBuffer> resident;  // else a slot
+    bool fetch;
+  };
+  std::vector<std::optional<LsBuffer>> residentNow(n);
+  std::vector<bool> fetchResident(n, false);
+  for (std::uint32_t s = 0; s < n; ++s) {
+    const std::uint32_t entry = survivors[s].entry;
+    if (textures_[entry]) {
+      residentNow[s] = textures_[entry]->buffer;
+      continue;
     }
-
-    if (!pieces.empty()) {
-      std::uint32_t slotBytes = 0;
-      for (const Piece& p : pieces) slotBytes = std::max(slotBytes, roundUp(p.window.bytes(), 128));
-      LsBuffer slots[2];
-      slots[0] = ls.allocate("texture slot A", slotBytes, 128);
-      if (pieces.size() > 1) slots[1] = ls.allocate("texture slot B", slotBytes, 128);
-      auto label = [&](const Piece& p) {
-        std::string text = fieldName(fieldNames, survivors[p.survivor].entry);
-        if (!p.whole)
-          text += " z " + std::to_string(p.window.z0) + "-" + std::to_string(p.window.z1) + " y " +
-                  std::to_string(p.window.y0) + "-" + std::to_string(p.window.y1);
-        return text;
-      };
-      auto issue = [&](std::size_t i) {
-        const Piece& p = pieces[i];
-        const Survivor& s = survivors[p.survivor];
-        const std::vector<DmaListElement> elements =
-            textureWindowElements(fields[p.survivor], p.window, s.textureEa);
-        mfc.getl(slots[i % 2], 0, highWord(s.textureEa),
-                 placeList(ls, textureLists[i % 2], 0, elements), kTagTexture + i % 2,
-                 label(p) + " texture");
-        summary.textureBytes += p.window.bytes();
-      };
-      issue(0);
-      if (pieces.size() > 1) issue(1);
-      for (std::size_t i = 0; i < pieces.size(); ++i) {
-        const Piece& p = pieces[i];
-        mfc.waitTags(1u << (kTagTexture + i % 2));
-        const std::span<const std::byte> texture =
-            ls.span<const std::byte>(slots[i % 2]).first(p.window.bytes());
-        const std::vector<PassRange>& blocks = survivors[p.survivor].blocks;
-        segment(
-            label(p) + ": evaluate",
-            [&] {
-              evaluateFieldPass(m, view, recordOf(p.survivor), texture, p.window, blocks,
-                                frame.settings);
-            },
-            [&](const KernelCosts& k) { return k.evaluateCycles(blocks); });
-        for (const PassRange& b : blocks)
-          summary.pixelFieldsEvaluated +=
-              std::uint64_t{b.rows()} * b.iterations() * kIterationPixels;
-        if (i + 2 < pieces.size()) issue(i + 2);
-      }
-      summary.texturePieces = static_cast<std::uint32_t>(pieces.size());
-    }
+    const std::uint32_t bytes = roundUp(fieldOf(s).textureBytes, 128);
+    if (!laterTiles || residentBytes_ + bytes > residentBudget_) continue;
+    textures_[entry] = Resident{
+        ls_.allocateTop("texture " + fieldName(fieldNames_, entry), fieldOf(s).textureBytes, 128)};
+    residentBytes_ += bytes;
+    residentNow[s] = textures_[entry]->buffer;
+    fetchResident[s] = true;
   }
 
-  if (summary.texturePieces > 0 || decals.decalsApplied > 0) {
-    segment(
-        "pack AO bytes", [&] { packPass(m, view); },
+  const std::uint32_t free = ls_.capacity() - ls_.used();
+  const std::uint32_t slotBudget = free > 256 ? (free - 256) / 256 * 128 : 0;
+  std::vector<Piece> pieces;
+  for (std::uint32_t s = 0; s < n; ++s) {
+    const FieldEvalRecord field = fieldOf(s);
+    const std::string name = fieldName(fieldNames_, survivors[s].entry);
+    TextureWindow whole;
+    whole.y1 = whole.ownY1 = field.res[1] - 1;
+    whole.z1 = whole.ownZ1 = field.res[2] - 1;
+    whole.sliceBytes = field.slicePitch;
+    if (residentNow[s]) {
+      pieces.push_back({s, whole, true, residentNow[s], fetchResident[s]});
+      continue;
+    }
+    if (roundUp(field.textureBytes, 128) <= slotBudget) {
+      pieces.push_back({s, whole, true, std::nullopt, true});
+      continue;
+    }
+    ++summary_.fieldsStreamed;
+    TouchedVoxels touched;
+    segment_(
+        name + ": touched voxels",
+        [&] {
+          touched = touchedVoxelsPass(m_, view, recordOf(s), survivors[s].range, frame_.settings);
+        },
         [&](const KernelCosts& k) {
-          return k.pack.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords);
+          return k.touchedVoxels.cycles(survivors[s].range.rows(),
+                                        survivors[s].range.iterations()) +
+                 (touched.any ? 0 : k.untouchedField);
         });
-  } else {
-    segment(
-        "fill AO bytes", [&] { fillPass(m, view); },
-        [&](const KernelCosts& k) {
-          return k.fill.cycles(ceilDiv(g.height, kUnroll), g.aoQuadwords);
-        });
+    if (!touched.any) continue;  // no receiver of this tile inside the box: nothing to fetch
+    for (const TextureWindow& w : planTextureWindows(field, touched, slotBudget, name))
+      pieces.push_back({s, w, false, std::nullopt, true});
   }
+  if (pieces.empty()) return;
 
-  putAoBytes(mfc, frame, g, aoBytes);
-  summary.lsHighWater = std::max(ls.used(), decalPeak);
-  return summary;
+  std::uint32_t slotBytes = 0;
+  bool slotUsed[2] = {false, false};
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    if (pieces[i].resident) continue;
+    slotBytes = std::max(slotBytes, roundUp(pieces[i].window.bytes(), 128));
+    slotUsed[i % 2] = true;
+  }
+  LsBuffer slots[2];
+  if (slotUsed[0]) slots[0] = ls_.allocate("texture slot A", slotBytes, 128);
+  if (slotUsed[1]) slots[1] = ls_.allocate("texture slot B", slotBytes, 128);
+  auto label = [&](const Piece& p) {
+    std::string text = fieldName(fieldNames_, survivors[p.survivor].entry);
+    if (!p.whole)
+      text += " z " + std::to_string(p.window.z0) + "-" + std::to_string(p.window.z1) + " y " +
+              std::to_string(p.window.y0) + "-" + std::to_string(p.window.y1);
+    return text;
+  };
+  auto target = [&](std::size_t i) -> const LsBuffer& {
+    return pieces[i].resident ? *pieces[i].resident : slots[i % 2];
+  };
+  auto issue = [&](std::size_t i) {
+    const Piece& p = pieces[i];
+    if (!p.fetch) return;
+    const Survivor& s = survivors[p.survivor];
+    const std::vector<DmaListElement> elements =
+        textureWindowElements(fieldOf(p.survivor), p.window, s.textureEa);
+    mfc_.getl(target(i), 0, highWord(s.textureEa), placeList(ls_, textureLists[i % 2], 0, elements),
+              kTagTexture + i % 2, label(p) + " texture");
+    summary_.textureBytes += p.window.bytes();
+  };
+  issue(0);
+  if (pieces.size() > 1) issue(1);
+  for (std::size_t i = 0; i < pieces.size(); ++i) {
+    const Piece& p = pieces[i];
+    if (p.fetch) {
+      mfc_.waitTags(1u << (kTagTexture + i % 2));
+    } else {
+      ++summary_.texturesReused;
+      summary_.textureBytesReused += p.window.bytes();
+    }
+    const std::span<const std::byte> texture =
+        ls_.span<const std::byte>(target(i)).first(p.window.bytes());
+    const std::vector<PassRange>& blocks = survivors[p.survivor].blocks;
+    segment_(
+        label(p) + ": evaluate",
+        [&] {
+          evaluateFieldPass(m_, view, recordOf(p.survivor), texture, p.window, blocks,
+                            frame_.settings);
+        },
+        [&](const KernelCosts& k) { return k.evaluateCycles(blocks); });
+    for (const PassRange& b : blocks)
+      summary_.pixelFieldsEvaluated += std::uint64_t{b.rows()} * b.iterations() * kIterationPixels;
+    if (i + 2 < pieces.size()) issue(i + 2);
+  }
+  summary_.texturePieces += static_cast<std::uint32_t>(pieces.size());
+}
+
+}  // namespace
+
+template <SpuMachine B>
+TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,
+                          const KernelCosts* costs, std::span<const std::string> fieldNames) {
+  return JobProgram<B>(machine, mfc, frame, job, costs, fieldNames).run();
 }
 
 template TileJobSummary runTileJob<NativeMachine>(NativeMachine&, Mfc&, const FrameLayout&,

@@ -111,11 +111,35 @@ class SpuCli(unittest.TestCase):
                               (("--tile", 260), "--tile"), (("--ls-kib", 32), "--ls-kib"),
                               # Above the reserve, but a 64-pixel tile's buffers do not fit.
                               (("--ls-kib", 40), "local store overflow"),
-                              (("--field-format", "float"), "rgba8")):
+                              (("--field-format", "float"), "rgba8"),
+                              (("--job-tiles", "0x2"), "--job-tiles"), (("--job-tiles", "17"), "--job-tiles"),
+                              (("--job-tiles", "2x"), "--job-tiles"), (("--job-tiles", "2x2x2"), "--job-tiles"),
+                              (("--job-tiles", "-1"), "--job-tiles")):
             with self.subTest(extra=extra):
                 self.refuse(self.apply(out, *extra, *files), expect, (out, trace, stats))
         self.refuse(("apply", self.scene, "--gbuffer", self.gbuffer, "--fields", self.fields, "-o", out, "--spus", "2"),
                     "only to --engine spu", (out,))
+
+    def test_jobs_over_several_tiles(self):
+        single = self.path("jt_1.exr")
+        self.ok(*self.apply(single, "--tile", 16, "--stats", self.path("jt_1.json")))
+        for jt in ("2x2", "3"):  # 200x120 in 16-pixel tiles: 13 x 8
+            with self.subTest(job_tiles=jt):
+                out, stats = self.path("jt_%s.exr" % jt), self.path("jt_%s.json" % jt)
+                self.ok(*self.apply(out, "--tile", 16, "--job-tiles", jt, "--stats", stats))
+                self.assertEqual(self.max_difference(out, single), 0)
+                with open(stats) as f:
+                    s = json.load(f)
+                w, h = (int(v) for v in (jt.split("x") + ["1"])[:2])
+                self.assertEqual(s["job_tiles"], [w, h])
+                self.assertEqual(s["totals"]["tiles"], 13 * 8)
+                self.assertEqual(s["totals"]["jobs"], len(s["jobs"]))
+                self.assertEqual(len(s["jobs"]), ((13 + w - 1) // w) * ((8 + h - 1) // h))
+                self.assertGreater(s["totals"]["textures_reused"], 0)
+                with open(self.path("jt_1.json")) as f:
+                    one = json.load(f)["totals"]
+                self.assertEqual(s["totals"]["texture_bytes"] + s["totals"]["texture_bytes_reused"],
+                                 one["texture_bytes"])
 
     def test_report_lists_the_spu_engine(self):
         out = self.path("report")
