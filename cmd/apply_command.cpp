@@ -1,6 +1,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <string>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -107,11 +109,19 @@ Action addApplyCommand(CLI::App& app) {
             "--ls-kib must be above the 32 KiB code-and-stack reserve and at most 65536, got " +
             std::to_string(a->lsKib));
       {
-        unsigned w = 0, h = 1;
-        char x = 0, rest = 0;
-        const int n = std::sscanf(a->jobTiles.c_str(), "%u%c%u%c", &w, &x, &h, &rest);
-        if (!((n == 1) || (n == 3 && x == 'x')) || w < 1 || w > 16 || h < 1 || h > 16 ||
-            a->jobTiles.find_first_not_of("0123456789x") != std::string::npos)
+        // N or WxH, each 1..16.
+        auto count = [](std::string_view text) -> std::uint32_t {
+          if (text.empty() || text.size() > 2 ||
+              text.find_first_not_of("0123456789") != std::string_view::npos)
+            return 0;
+          const std::uint32_t n = static_cast<std::uint32_t>(std::stoul(std::string(text)));
+          return n <= 16 ? n : 0;
+        };
+        const std::string_view text = a->jobTiles;
+        const std::size_t x = text.find('x');
+        const std::uint32_t w = count(text.substr(0, x));
+        const std::uint32_t h = x == std::string_view::npos ? 1 : count(text.substr(x + 1));
+        if (w == 0 || h == 0)
           throw Error("--job-tiles '" + a->jobTiles +
                       "': expected WxH or N with each in 1..16 (tiles per job)");
         spuOptionValues.jobTilesX = w;

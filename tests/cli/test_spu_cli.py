@@ -114,7 +114,7 @@ class SpuCli(unittest.TestCase):
                               (("--field-format", "float"), "rgba8"),
                               (("--job-tiles", "0x2"), "--job-tiles"), (("--job-tiles", "17"), "--job-tiles"),
                               (("--job-tiles", "2x"), "--job-tiles"), (("--job-tiles", "2x2x2"), "--job-tiles"),
-                              (("--job-tiles", "-1"), "--job-tiles")):
+                              (("--job-tiles", "-1"), "--job-tiles"), (("--job-tiles", "4294967297x1"), "--job-tiles")):
             with self.subTest(extra=extra):
                 self.refuse(self.apply(out, *extra, *files), expect, (out, trace, stats))
         self.refuse(("apply", self.scene, "--gbuffer", self.gbuffer, "--fields", self.fields, "-o", out, "--spus", "2"),
