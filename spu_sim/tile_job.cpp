@@ -257,9 +257,10 @@ class JobProgram {
   }
   void allocateJobBuffers();
   void getInput(const TileGeometry& g, const InputSet& set, std::uint32_t tag, bool prefetchable);
-  void runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag);
+  // laterInput: a later tile of the job fetches its G-buffer (and may use what this one keeps).
+  void runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag, bool laterInput);
   void fieldsOfTile(const TileGeometry& g, TileView& view, std::vector<Survivor>& survivors,
-                    bool laterTiles);
+                    bool laterInput);
   void putTile(const TileGeometry& g, TileView& view, std::size_t t, bool evaluated);
   std::span<const DmaListElement> getNormalsOnDemand(const TileGeometry& g, TileView& view,
                                                      std::span<const DmaListElement> more,
@@ -282,32 +283,52 @@ class JobProgram {
   std::uint32_t inputBytes_ = 0, classBytes_ = 0, cullBytes_ = 0;
   // Per table entry: its record and whole texture, once a tile of the job fetched them.
   std::vector<std::optional<Resident>> records_, textures_;
-  std::uint32_t residentBudget_ = 0, residentBytes_ = 0;  // whole textures kept for later tiles
+  // Kept for later tiles: records always, whole textures while the budget lasts.
+  std::uint32_t residentBudget_ = 0, residentBytes_ = 0;
 };
+
+// The largest of every tile of the frame: what the next job's input and the previous job's
+// AO bytes, both held while this job runs, may need. Widths and AO alignment change along a
+// row, heights down a column.
+struct TileBounds {
+  std::uint32_t height = 0, inputStride = 0, classStride = 0, aoStride = 0, aoElements = 0;
+};
+
+TileBounds frameTileBounds(const FrameLayout& f) {
+  TileBounds b;
+  for (std::uint32_t ty = 0; ty < f.tilesY(); ++ty)
+    b.height = std::max(b.height, tileGeometry(f, ty * f.tilesX()).height);
+  for (std::uint32_t tx = 0; tx < f.tilesX(); ++tx) {
+    const TileGeometry g = tileGeometry(f, tx);  // row 0: the full height, if any row has it
+    b.inputStride = std::max(b.inputStride, g.inputStride);
+    b.classStride = std::max(b.classStride, g.classStride);
+    b.aoStride = std::max(b.aoStride, g.aoStride);
+    b.aoElements = std::max(b.aoElements, aoListElements(f, g));
+  }
+  return b;
+}
 
 template <SpuMachine B>
 void JobProgram<B>::allocateJobBuffers() {
-  std::uint32_t height = 0, inputStride = 0, classStride = 0, aoRows = 0, aoStride = 0,
-                accBytes = 0, aoElements = 0;
+  std::uint32_t aoRows = 0, aoStride = 0, accBytes = 0, aoElements = 0;
   bool anyInput = false;
   for (std::uint32_t tile : tiles_) {
     const TileGeometry g = tileGeometry(frame_, tile);
-    height = std::max(height, g.height);
-    inputStride = std::max(inputStride, g.inputStride);
-    classStride = std::max(classStride, g.classStride);
     aoRows = std::max(aoRows, g.height + g.spareRows);
     aoStride = std::max(aoStride, g.aoStride);
     accBytes = std::max(accBytes, (g.height + g.spareRows) * g.accStride);
     aoElements = std::max(aoElements, aoListElements(frame_, g));
     anyInput = anyInput || needsInput(tile);
   }
+  const TileBounds all = frameTileBounds(frame_);
   if (anyInput) {
+    // Both sets are sized for any tile of the frame: one of them takes the next job's input.
     const bool prefetchNormals = frame_.prefetchNormals;
-    inputBytes_ = height * inputStride;
-    classBytes_ = height * classStride;
+    inputBytes_ = all.height * all.inputStride;
+    classBytes_ = all.height * all.classStride;
     cullBytes_ = frame_.fieldCount * static_cast<std::uint32_t>(sizeof(FieldCullRecord));
     const std::uint32_t listElements =
-        (prefetchNormals ? 3 : 1) * height + ceilDiv(cullBytes_, kMaxDmaTransferBytes);
+        (prefetchNormals ? 3 : 1) * all.height + ceilDiv(cullBytes_, kMaxDmaTransferBytes);
     for (int i = 0; i < 2; ++i) {
       const std::string next = i == 0 ? "" : " (next tile)";
       InputSet& set = inputs_[i];
@@ -324,13 +345,19 @@ void JobProgram<B>::allocateJobBuffers() {
     }
     acc_ = ls_.allocate("AO product", accBytes, 128);
   }
-  aoBytes_[0] = ls_.allocate("AO bytes", aoRows * aoStride, 128);
-  aoBytes_[1] = ls_.allocate("AO bytes (previous tile, in flight)", aoRows * aoStride, 128);
-  for (int i = 0; i < 2; ++i)
-    aoLists_[i] = ls_.allocate(i == 0 ? "AO DMA list" : "AO DMA list (previous tile, in flight)",
-                               aoElements * sizeof(DmaListElement), 16);
-  // Whole textures may stay for the job's later tiles in a quarter of what is left; the rest
-  // stays for each tile's scratch and texture slots.
+  // This job's tiles pack into one AO buffer, or two in turn; the previous job's last tile's
+  // bytes and list may still be in flight in one more.
+  const int own = tiles_.size() > 1 ? 2 : 1;
+  for (int i = 0; i < own; ++i) {
+    const std::string which = i == 0 ? "" : " (alternate tile)";
+    aoBytes_[i] = ls_.allocate("AO bytes" + which, aoRows * aoStride, 128);
+    aoLists_[i] = ls_.allocate("AO DMA list" + which, aoElements * sizeof(DmaListElement), 16);
+  }
+  ls_.allocate("AO bytes (previous tile, in flight)", all.height * all.aoStride, 128);
+  ls_.allocate("AO DMA list (previous tile, in flight)", all.aoElements * sizeof(DmaListElement),
+               16);
+  // Records and whole textures may stay for the job's later tiles in a quarter of what is
+  // left; the rest stays for each tile's scratch and texture slots.
   if (tiles_.size() > 1) residentBudget_ = (ls_.capacity() - ls_.used()) / 4 / 128 * 128;
 }
 
@@ -401,7 +428,7 @@ TileJobSummary JobProgram<B>::run() {
       } else {
         mfc_.markNextJobPrefetch();
       }
-      runTile(t, inputs_[k % 2], kTagInputs[k % 2]);
+      runTile(t, inputs_[k % 2], kTagInputs[k % 2], k + 1 < inputTiles.size());
       anyCandidates = true;
       ++k;
     } else {
@@ -417,8 +444,10 @@ TileJobSummary JobProgram<B>::run() {
     }
     ls_.release(mark);
   }
+  // Only the last tile's AO bytes stay in flight into the next job.
+  if (tiles_.size() >= 2) mfc_.waitTags(1u << kTagOutput[tiles_.size() % 2]);
   summary_.noCandidates = !anyCandidates;
-  summary_.empty = anyCandidates && summary_.emptyTiles == summary_.tiles;
+  summary_.empty = anyCandidates && summary_.emptyTiles == inputTiles.size();
   summary_.lsHighWater = ls_.jobHighWater();
   return summary_;
 }
@@ -442,7 +471,8 @@ void JobProgram<B>::putTile(const TileGeometry& g, TileView& view, std::size_t t
 }
 
 template <SpuMachine B>
-void JobProgram<B>::runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag) {
+void JobProgram<B>::runTile(std::size_t t, const InputSet& set, std::uint32_t inputTag,
+                            bool laterInput) {
   const std::uint32_t tile = tiles_[t];
   const TileGeometry g = tileGeometry(frame_, tile);
   const bool prefetchNormals = frame_.prefetchNormals;
@@ -538,7 +568,7 @@ void JobProgram<B>::runTile(std::size_t t, const InputSet& set, std::uint32_t in
   summary_.decalPixelsEvaluated += decals.pixelsEvaluated;
 
   const std::uint32_t piecesBefore = summary_.texturePieces;
-  if (!survivors.empty()) fieldsOfTile(g, view, survivors, t + 1 < tiles_.size());
+  if (!survivors.empty()) fieldsOfTile(g, view, survivors, laterInput);
   const bool fieldsEvaluated = summary_.texturePieces > piecesBefore;
   summary_.tilesWithFields += fieldsEvaluated;
   putTile(g, view, t, fieldsEvaluated || decals.decalsApplied > 0);
@@ -579,7 +609,7 @@ std::span<const DmaListElement> JobProgram<B>::getNormalsOnDemand(
 // textures stay in the top of the store, a whole texture while the resident budget lasts.
 template <SpuMachine B>
 void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
-                                 std::vector<Survivor>& survivors, bool laterTiles) {
+                                 std::vector<Survivor>& survivors, bool laterInput) {
   const std::uint32_t n = static_cast<std::uint32_t>(survivors.size());
   std::vector<DmaListElement> recordList;
   for (const Survivor& s : survivors) {
@@ -590,15 +620,24 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
     recordList.push_back({static_cast<std::uint32_t>(sizeof(FieldEvalRecord)),
                           lowWord(frame_.evalTableEa + Ea{s.entry} * sizeof(FieldEvalRecord))});
   }
+  // The new records stay for later tiles (top of the store) while the resident budget lasts;
+  // past it they are this tile's scratch, as in a one-tile job.
+  std::vector<std::optional<Resident>> tileRecords(n);
   const bool fetchRows = !frame_.prefetchNormals && view.normal.empty();  // not yet for a decal
   if (fetchRows || !recordList.empty()) {
     LsBuffer records;
     if (!recordList.empty()) {
-      records = ls_.allocateTop("field records", recordList.size() * sizeof(FieldEvalRecord), 128);
+      const std::uint32_t bytes =
+          static_cast<std::uint32_t>(recordList.size() * sizeof(FieldEvalRecord));
+      const bool keep = laterInput && residentBytes_ + roundUp(bytes, 128) <= residentBudget_;
+      records = keep ? ls_.allocateTop("field records", bytes, 128)
+                     : ls_.allocate("field records", bytes, 128);
+      if (keep) residentBytes_ += roundUp(bytes, 128);
       std::uint32_t offset = 0;
-      for (const Survivor& s : survivors) {
-        if (records_[s.entry]) continue;
-        records_[s.entry] = Resident{records, offset};
+      for (std::uint32_t i = 0; i < n; ++i) {
+        if (records_[survivors[i].entry]) continue;
+        tileRecords[i] = Resident{records, offset};
+        if (keep) records_[survivors[i].entry] = tileRecords[i];
         offset += sizeof(FieldEvalRecord);
       }
     }
@@ -614,8 +653,10 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
       mfc_.getl(records, 0, highWord(frame_.evalTableEa), placed, kTagFieldInputs, "field records");
     mfc_.waitTags(1u << kTagFieldInputs);
   }
+  for (std::uint32_t i = 0; i < n; ++i)
+    if (!tileRecords[i]) tileRecords[i] = records_[survivors[i].entry];
   auto recordOf = [&](std::uint32_t s) {
-    const Resident& r = *records_[survivors[s].entry];
+    const Resident& r = *tileRecords[s];
     return ls_.span<const std::byte>(r.buffer).subspan(r.offset, sizeof(FieldEvalRecord));
   };
   auto fieldOf = [&](std::uint32_t s) {
@@ -645,7 +686,9 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
       continue;
     }
     const std::uint32_t bytes = roundUp(fieldOf(s).textureBytes, 128);
-    if (!laterTiles || residentBytes_ + bytes > residentBudget_) continue;
+    if (!laterInput || residentBytes_ + bytes > residentBudget_ ||
+        bytes > (ls_.capacity() - ls_.used()) / 2)
+      continue;
     textures_[entry] = Resident{
         ls_.allocateTop("texture " + fieldName(fieldNames_, entry), fieldOf(s).textureBytes, 128)};
     residentBytes_ += bytes;

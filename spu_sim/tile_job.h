@@ -68,7 +68,7 @@ struct TileJobSummary {
   std::uint32_t fieldsTested = 0;  // table entries culled against the tile
   std::uint32_t fieldsSurvived = 0;
   std::uint32_t fieldsStreamed = 0;  // too large for the texture budget: fetched in windows
-  std::uint32_t texturePieces = 0;   // whole textures and windows fetched and evaluated
+  std::uint32_t texturePieces = 0;   // whole textures and windows evaluated (fetched or reused)
   std::uint64_t textureBytes = 0;
   std::uint64_t pixelFieldsEvaluated = 0;
   std::uint32_t blocksTested = 0, blocksCulled = 0;  // field x culling-block tests

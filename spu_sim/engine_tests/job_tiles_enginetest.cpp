@@ -136,7 +136,7 @@ TEST(SpuJobTiles, StreamedFieldsGiveTheSameBytes) {
     const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
     const apply::FieldSet fields =
         apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
-    cases.push_back({"street", fields, g, 16, 46});
+    cases.push_back({"street", fields, g, 16, 48});
     cases.push_back({"street", fields, g, 32, 70});
   }
   for (const Case& c : cases) {
@@ -181,6 +181,9 @@ TEST(SpuJobTiles, TheNextJobIsPrefetchedOnceTheLastTileHasBegun) {
       EXPECT_GT(trace.nextJobPrefetchOp, bodyBegin) << trace.label;
       ++marked;
     }
+    // Only the last tile's AO bytes (one putl: 32-pixel tiles of a 240-pixel row) stay in
+    // flight into the next job, which has a buffer for them.
+    EXPECT_EQ(trace.stats.unwaitedCommands, 1u) << trace.label;
   }
   EXPECT_GT(marked, 0u);
   // On each SPU, a job's prefetch begins after the previous job's body has.
