@@ -21,6 +21,17 @@ struct SpuRun {
   Timeline timeline;
 };
 
+// A baked scene's G-buffer from `camera` and its runtime (RGBA8) fields.
+struct Frame {
+  GBuffer g;
+  apply::FieldSet fields;
+};
+Frame frameOf(const std::string& scene, const std::string& camera, int width, int height) {
+  const test::BakedScene& baked = bakedScene(scene);
+  return {test::renderGBuffer(baked, camera, width, height),
+          apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8)};
+}
+
 SpuRun runSpu(const GBuffer& g, const apply::FieldSet& fields, const apply::ApplySettings& s,
               SpuEngineOptions o) {
   auto engine = makeSpuEngine(o);
@@ -41,10 +52,7 @@ TEST(SpuJobTiles, SameBytesAsOneTileJobsAndWithinOneStepOfTheReference) {
   };
   for (const Case c : {Case{"street", "StreetView", 240, 135}, Case{"street", "Overview", 200, 113},
                        Case{"sphere_plane", "0", 240, 135}}) {
-    const test::BakedScene& baked = bakedScene(c.scene);
-    const GBuffer g = test::renderGBuffer(baked, c.camera, c.width, c.height);
-    const apply::FieldSet fields =
-        apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+    const auto [g, fields] = frameOf(c.scene, c.camera, c.width, c.height);
     const AoImage reference = test::referenceAo(g, fields, {});
     for (std::uint32_t tile : {16u, 32u}) {
       for (bool prefetchNormals : {true, false}) {
@@ -79,10 +87,7 @@ TEST(SpuJobTiles, SameBytesAsOneTileJobsAndWithinOneStepOfTheReference) {
 }
 
 TEST(SpuJobTiles, AJobFetchesEachRecordAndWholeTextureOnce) {
-  const test::BakedScene& baked = bakedScene("street");
-  const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
-  const apply::FieldSet fields =
-      apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+  const auto [g, fields] = frameOf("street", "StreetView", 240, 135);
   SpuEngineOptions o;
   o.tile = 16;
   const SpuRun single = runSpu(g, fields, {}, o);
@@ -132,10 +137,7 @@ TEST(SpuJobTiles, StreamedFieldsGiveTheSameBytes) {
         {"1 MiB field", std::move(big), test::renderGBuffer(baked, "0", 160, 90), 32, 96});
   }
   {
-    const test::BakedScene& baked = bakedScene("street");
-    const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
-    const apply::FieldSet fields =
-        apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+    const auto [g, fields] = frameOf("street", "StreetView", 240, 135);
     cases.push_back({"street", fields, g, 16, 48});
     cases.push_back({"street", fields, g, 32, 70});
   }
@@ -160,10 +162,7 @@ TEST(SpuJobTiles, StreamedFieldsGiveTheSameBytes) {
 }
 
 TEST(SpuJobTiles, TheNextJobIsPrefetchedOnceTheLastTileHasBegun) {
-  const test::BakedScene& baked = bakedScene("street");
-  const GBuffer g = test::renderGBuffer(baked, "StreetView", 240, 135);
-  const apply::FieldSet fields =
-      apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+  const auto [g, fields] = frameOf("street", "StreetView", 240, 135);
   SpuEngineOptions o;
   o.tile = 32;
   o.jobTilesX = o.jobTilesY = 2;
@@ -205,25 +204,15 @@ TEST(SpuJobTiles, BadJobTilesAndAStoreTooSmallAreClearErrors) {
     o.jobTilesY = h;
     EXPECT_THROW(validate(o), std::invalid_argument);
   }
-  const test::BakedScene& baked = bakedScene("sphere_plane");
-  const GBuffer g = test::renderGBuffer(baked, "0", 160, 90);
-  const apply::FieldSet fields =
-      apply::loadFieldSet(baked.scene, baked.fields, apply::FieldFormat::Rgba8);
+  const auto [g, fields] = frameOf("sphere_plane", "0", 160, 90);
   SpuEngineOptions o;
   o.tile = 64;
   o.lsKib = 96;
   o.jobTilesX = o.jobTilesY = 2;
   auto engine = makeSpuEngine(o);
   engine->prepare(g, fields, {});
-  try {
-    engine->run();
-    ADD_FAILURE() << "expected LocalStoreOverflow";
-  } catch (const LocalStoreOverflow& e) {
-    const std::string message = e.what();
-    for (const char* part :
-         {"local store overflow", "job 0: 4 tiles from (0,0)", "--job-tiles 2x2", "--ls-kib 96"})
-      EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
-  }
+  test::expectOverflowNaming(*engine, {"local store overflow", "job 0: 4 tiles from (0,0)",
+                                       "--job-tiles 2x2", "--ls-kib 96"});
 }
 
 }  // namespace

@@ -20,15 +20,8 @@ TEST(SpuLocalStore, ATileThatDoesNotFitIsAClearError) {
   o.lsKib = 40;  // 8 KiB above the reserve; the tile's depth alone is 16 KiB
   auto engine = makeSpuEngine(o);
   engine->prepare(g, fields, {});
-  try {
-    engine->run();
-    ADD_FAILURE() << "expected LocalStoreOverflow";
-  } catch (const LocalStoreOverflow& e) {
-    const std::string message = e.what();
-    for (const char* part :
-         {"local store overflow", "tile (0,0)", "--ls-kib 40", "'depth'", "16384 bytes"})
-      EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
-  }
+  test::expectOverflowNaming(
+      *engine, {"local store overflow", "tile (0,0)", "--ls-kib 40", "'depth'", "16384 bytes"});
 }
 
 TEST(SpuLocalStore, BadOptionsAreRefused) {

@@ -1,5 +1,7 @@
 #include "spu_sim/engine_tests/test_scenes.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
 #include <memory>
@@ -53,6 +55,17 @@ AoImage referenceAo(const GBuffer& g, const apply::FieldSet& fields,
   auto reference = apply::makeReferenceEngine();
   reference->prepare(g, fields, s);
   return reference->run();
+}
+
+void expectOverflowNaming(SpuEngine& engine, std::initializer_list<const char*> parts) {
+  try {
+    engine.run();
+    ADD_FAILURE() << "expected LocalStoreOverflow";
+  } catch (const LocalStoreOverflow& e) {
+    const std::string message = e.what();
+    for (const char* part : parts)
+      EXPECT_NE(message.find(part), std::string::npos) << "'" << part << "' not in: " << message;
+  }
 }
 
 Difference difference(const AoImage& a, const AoImage& b) {

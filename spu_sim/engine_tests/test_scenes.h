@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 
 #include "apply/engine.h"
@@ -31,6 +32,9 @@ struct Difference {
   std::size_t compared = 0, maskMismatches = 0;
 };
 Difference difference(const AoImage& a, const AoImage& b);
+
+// Runs the prepared engine and expects a LocalStoreOverflow whose message holds every part.
+void expectOverflowNaming(SpuEngine& engine, std::initializer_list<const char*> parts);
 
 }  // namespace aof::spu::test
 
