@@ -17,6 +17,7 @@ add_library(aofield_spu_core STATIC
   simd_counting.cpp
   simd_native.cpp
   spu_stats.cpp
+  texture_windows.cpp
   tile_job.cpp
   timeline.cpp
   timing.cpp

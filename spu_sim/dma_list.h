@@ -32,6 +32,33 @@ inline void appendChunks(std::vector<DmaListElement>& out, Ea ea, std::uint32_t 
   }
 }
 
+// Elements covering [ea, ea + bytes) for a local-store range at the same address mod 16:
+// 1-, 2-, 4- and 8-byte pieces up to the first quadword boundary, quadwords in pieces of at
+// most 16 KiB, pieces after the last boundary.
+inline void appendAlignedPieces(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes) {
+  auto smallPiece = [&](std::uint32_t limit) {
+    for (std::uint32_t size : {8u, 4u, 2u, 1u})
+      if (size <= limit && ea % size == 0) return size;
+    return 1u;
+  };
+  while (bytes > 0 && ea % 16 != 0) {
+    const std::uint32_t size = smallPiece(std::min<std::uint32_t>(bytes, 16 - ea % 16));
+    out.push_back({size, lowWord(ea)});
+    ea += size;
+    bytes -= size;
+  }
+  const std::uint32_t body = bytes / 16 * 16;
+  appendChunks(out, ea, body);
+  ea += body;
+  bytes -= body;
+  while (bytes > 0) {
+    const std::uint32_t size = smallPiece(bytes);
+    out.push_back({size, lowWord(ea)});
+    ea += size;
+    bytes -= size;
+  }
+}
+
 // Copies a list into its local-store buffer (where the MFC reads lists from), from element
 // firstElement on, and returns it there.
 inline std::span<const DmaListElement> placeList(LocalStore& ls, const LsBuffer& buffer,

@@ -12,11 +12,10 @@
 #include "spu_sim/dma.h"
 #include "spu_sim/kernel_costs.h"
 #include "spu_sim/simd.h"
+#include "spu_sim/texture_windows.h"
 #include "spu_sim/tile_kernels.h"
 
 namespace aof::spu {
-
-inline constexpr std::uint32_t kMaxTextureListElements = 64;  // per texture piece
 
 // Where a frame lives in main memory and what every job knows about it: plain numbers a
 // job's parameter block would carry.
@@ -92,21 +91,5 @@ struct TileJobSummary {
 template <SpuMachine B>
 TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,
                           const KernelCosts* costs, std::span<const std::string> fieldNames);
-
-// Windows covering the touched part of a texture, each at most budgetBytes and at most
-// kMaxTextureListElements DMA list elements. Throws LocalStoreOverflow when not even a
-// window of two rows by two slices fits.
-std::vector<TextureWindow> planTextureWindows(const FieldEvalRecord& field,
-                                              const TouchedVoxels& touched,
-                                              std::uint32_t budgetBytes, const std::string& name);
-
-// The DMA list elements that bring window w of a texture at textureEa into the local store.
-std::vector<DmaListElement> textureWindowElements(const FieldEvalRecord& field,
-                                                  const TextureWindow& w, Ea textureEa);
-
-// Elements covering [ea, ea + bytes) for a local-store range at the same address mod 16:
-// 1-, 2-, 4- and 8-byte pieces up to the first quadword boundary, quadwords in pieces of at
-// most 16 KiB, pieces after the last boundary.
-void appendAlignedPieces(std::vector<DmaListElement>& out, Ea ea, std::uint32_t bytes);
 
 }  // namespace aof::spu

@@ -12,6 +12,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "spu_sim/dma_list.h"
 #include "spu_sim/simd_math.h"
 #include "spu_sim/unrolled_machine.h"
 
