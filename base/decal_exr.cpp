@@ -14,6 +14,7 @@
 #include "base/atomic_file.h"
 #include "base/decal.h"
 #include "base/error.h"
+#include "base/exr_slice.h"
 #include "base/gbuffer.h"
 
 namespace aof {
@@ -108,10 +109,7 @@ DecalImage readDecalExr(const std::filesystem::path& path) {
       if (!h.channels().findChannel(kChannels[c]))
         throw Error(path.string() + ": missing channel " + kChannels[c]);
       planes[c].assign(d.texelCount(), 0.0f);
-      char* base =
-          reinterpret_cast<char*>(planes[c].data()) -
-          (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
-      fb.insert(kChannels[c], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
+      fb.insert(kChannels[c], floatSlice(planes[c].data(), width, dw));
     }
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);

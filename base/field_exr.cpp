@@ -14,6 +14,7 @@
 
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "base/exr_slice.h"
 #include "base/field.h"
 #include "base/gbuffer.h"
 
@@ -102,10 +103,7 @@ FieldVolume readFieldExr(const std::filesystem::path& path) {
       if (!h.channels().findChannel(names[c]))
         throw Error(path.string() + ": missing channel " + names[c]);
       planes[c].assign(f.voxelCount(), 0.0f);
-      char* base =
-          reinterpret_cast<char*>(planes[c].data()) -
-          (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
-      fb.insert(names[c], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
+      fb.insert(names[c], floatSlice(planes[c].data(), width, dw));
     }
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);

@@ -24,6 +24,7 @@
 
 #include "base/atomic_file.h"
 #include "base/error.h"
+#include "base/exr_slice.h"
 
 namespace aof {
 namespace {
@@ -40,12 +41,6 @@ glm::dmat4 fromImath(const Imath::M44d& r) {
   for (int c = 0; c < 4; ++c)
     for (int row = 0; row < 4; ++row) m[c][row] = r[c][row];
   return m;
-}
-
-Imf::Slice floatSlice(float* data, int width, const Imath::Box2i& dw) {
-  char* base = reinterpret_cast<char*>(data) -
-               (static_cast<ptrdiff_t>(dw.min.x) + static_cast<ptrdiff_t>(dw.min.y) * width) * 4;
-  return Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width);
 }
 
 void writeImage(const std::filesystem::path& path, Imf::Header& header, Imf::FrameBuffer& fb,
