@@ -267,6 +267,37 @@ std::string readFile(const std::filesystem::path& path) {
   return bytes;
 }
 
+// tinygltf's own file callbacks open a file to see whether it exists, which blocks on a FIFO,
+// and size it by seeking to its end: a directory's or a device's "size" then came out as
+// 2^63 - 1 bytes and was allocated (tests/fuzz/fuzz_scene found a buffer URI resolving to
+// "/"). These look without opening, and read only a regular file no larger than a glTF file
+// may be.
+bool bufferFileExists(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+
+bool readBufferFile(std::vector<unsigned char>* out, std::string* err, const std::string& path,
+                    void*) {
+  std::error_code ec;
+  const std::filesystem::file_status status = std::filesystem::status(path, ec);
+  const auto fail = [&](const std::string& why) {
+    if (err) *err += "buffer file " + path + ": " + why + "\n";
+    return false;
+  };
+  if (ec || !std::filesystem::exists(status)) return fail("no such file");
+  if (!std::filesystem::is_regular_file(status)) return fail("not a regular file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) return fail("cannot read its size");
+  if (size > std::numeric_limits<unsigned int>::max()) return fail("larger than 4 GiB");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return fail("cannot open it");
+  out->resize(static_cast<std::size_t>(size));
+  in.read(reinterpret_cast<char*>(out->data()), static_cast<std::streamsize>(size));
+  if (static_cast<std::uintmax_t>(in.gcount()) != size) return fail("read error");
+  return true;
+}
+
 }  // namespace
 
 Scene Scene::load(const std::filesystem::path& path) {
@@ -285,6 +316,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     throw Error(displayName + ": file too large");
   tinygltf::TinyGLTF gltf;
   gltf.SetStoreOriginalJSONForExtrasAndExtensions(true);
+  gltf.SetFsCallbacks(tinygltf::FsCallbacks{&bufferFileExists, &tinygltf::ExpandFilePath,
+                                            &readBufferFile, &tinygltf::WriteWholeFile, nullptr});
   gltf.SetImageLoader([](tinygltf::Image*, const int, std::string*, std::string*, int, int,
                          const unsigned char*, int, void*) { return true; },
                       nullptr);

@@ -12,6 +12,11 @@
 #include <numbers>
 #include <random>
 
+#include <ImfChannelList.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -19,6 +24,7 @@
 #include "apply/field_eval.h"
 #include "bake_gl/field_fixup.h"
 #include "base/error.h"
+#include "base/exr_slice.h"
 #include "base/field.h"
 #include "base/gbuffer.h"
 #include "base/occlusion.h"
@@ -431,6 +437,76 @@ TEST(StabilityReaders, DataWindowSpanningTheIntRangeIsAClearError) {
     EXPECT_NE(std::string(e.what()).find("4294967296x4294967296"), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+
+TEST(StabilityReaders, ADataWindowFarFromTheOriginReadsTheSamePixels) {
+  // Found by tests/fuzz/fuzz_gbuffer_exr (UBSan): the readers formed the slice's base pointer by
+  // subtracting the window's origin from the plane's address, which overflowed for a window far
+  // from (0, 0) (undefined behaviour; the input is in regressions/fuzz_gbuffer_exr, replayed
+  // under the sanitizers). An AO image whose window starts as far out as OpenEXR writes,
+  // 2^30 - 8 across and -2^30 + 8 down, must read like one at (0, 0).
+  constexpr int kFar = (1 << 30) - 8;
+  for (const Imath::V2i& origin : {Imath::V2i(0, 0), Imath::V2i(kFar, -kFar)}) {
+    const int w = 5, h = 3;
+    const Imath::Box2i window(origin, origin + Imath::V2i(w - 1, h - 1));
+    Imf::Header header(window, window);
+    header.channels().insert("AO", Imf::Channel(Imf::FLOAT));
+    std::vector<float> ao(w * h);
+    for (int i = 0; i < w * h; ++i) ao[i] = 0.05f * static_cast<float>(i);
+    Imf::FrameBuffer fb;
+    fb.insert("AO", floatSlice(ao.data(), w, window));
+    const auto path = std::filesystem::temp_directory_path() / "aof_stability_far_window.exr";
+    {
+      Imf::OutputFile out(path.c_str(), header);
+      out.setFrameBuffer(fb);
+      out.writePixels(h);
+    }
+    const AoImage image = AoImage::read(path);
+    std::filesystem::remove(path);
+    EXPECT_EQ(image.width, w);
+    EXPECT_EQ(image.height, h);
+    EXPECT_EQ(image.ao, ao) << "origin " << origin.x << ", " << origin.y;
+  }
+}
+
+TEST(StabilityReaders, ABufferUriThatIsNoRegularFileIsAClearError) {
+  // Found by tests/fuzz/fuzz_scene (ASan): a buffer URI resolving to "/" made tinygltf size the
+  // directory by seeking to its end and allocate 2^63 - 1 bytes. A directory, a FIFO (tinygltf
+  // opened it to see whether it exists, which blocks) and a missing file are refused by name;
+  // a regular file loads.
+  const auto dir = std::filesystem::temp_directory_path() / "aof_stability_buffer_uri";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "a_directory");
+  ASSERT_EQ(mkfifo((dir / "a_fifo").c_str(), 0600), 0);
+  {
+    std::ofstream bin(dir / "tri.bin", std::ios::binary);
+    const float p[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    bin.write(reinterpret_cast<const char*>(p), sizeof p);
+  }
+  auto scene = [&](const std::string& uri) {
+    const auto path = dir / "s.gltf";
+    std::ofstream(path) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+      "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                     "min": [0, 0, 0], "max": [1, 1, 0]}],
+      "bufferViews": [{"buffer": 0, "byteLength": 36}],
+      "buffers": [{"byteLength": 36, "uri": ")"
+                        << uri << R"("}]})";
+    return path;
+  };
+  EXPECT_EQ(Scene::load(scene("tri.bin")).worldGeometry().indices.size(), 3u);
+  for (const auto& [uri, why] : {std::pair{"a_directory", "not a regular file"},
+                                 {"a_fifo", "not a regular file"},
+                                 {".", "not a regular file"},
+                                 {"missing.bin", "not found"}}) {
+    try {
+      Scene::load(scene(uri));
+      ADD_FAILURE() << uri << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << uri << ": " << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(StabilityReaders, ChunkOffsetsLongerThanTheFileAreRefused) {
