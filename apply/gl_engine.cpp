@@ -25,7 +25,7 @@ struct FieldResources {  // a field's or decal's texture and self mask
 
 class GlEngine final : public Engine {
  public:
-  explicit GlEngine(gl::Context& ctx) : ctx_(ctx), gl_(ctx.api()) {
+  explicit GlEngine(gl::Context& ctx) : gl_(ctx.api()) {
     if (ctx.isGles() && !ctx.hasExtension("GL_EXT_float_blend"))
       throw Error("gl engine: the context cannot blend float render targets (GL_EXT_float_blend)");
     for (int fmt = 0; fmt < 2; ++fmt) {
@@ -277,7 +277,6 @@ class GlEngine final : public Engine {
       for (int t : {0, 1, 2, 0, 2, 3}) out.push_back(glm::vec4(corner[q[t]]));
   }
 
-  gl::Context& ctx_;
   const gl::Api& gl_;
   gl::Program programs_[2], decalPrograms_[2];
   bool dxt5_ = false;

@@ -19,7 +19,7 @@ namespace {
 class NaiveRenderer final : public ConeRenderer {
  public:
   NaiveRenderer(gl::Context& ctx, const TriangleMesh& object, int cube)
-      : ctx_(ctx), gl_(ctx.api()), n_(cube), table_(cube), bounds_(object.bounds()) {
+      : gl_(ctx.api()), n_(cube), table_(cube), bounds_(object.bounds()) {
     origin_ = bounds_.center();
     program_ =
         gl::buildProgram(ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
@@ -114,7 +114,6 @@ class NaiveRenderer final : public ConeRenderer {
     return s;
   }
 
-  gl::Context& ctx_;
   const gl::Api& gl_;
   int n_;
   CubemapTable table_;
