@@ -3,6 +3,7 @@
 // finite and within [0, 1], agreement with a closed form, small changes for small
 // perturbations, or a clear aof::Error.  The bake-level cases are in
 // tests/cli/test_stability_cli.py.
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -363,6 +364,31 @@ TEST(StabilityField, InteriorFixupWhenEveryVoxelIsInside) {
 
 // ---------------------------------------------------------------- readers (fuzz findings)
 
+// The G-buffer seed's bytes, and the same with its data window rewritten.
+std::string gbufferSeed() {
+  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+std::string withDataWindow(std::string bytes, const std::array<int32_t, 4>& window) {
+  const size_t at = bytes.find(std::string("dataWindow\0box2i\0", 17));
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos) std::memcpy(bytes.data() + at + 17 + 4, window.data(), 16);
+  return bytes;
+}
+
+// Expects GBuffer::read of these bytes to fail with a message holding `expect`.
+void expectGBufferRefused(const std::string& bytes, const std::string& expect) {
+  const auto path = std::filesystem::temp_directory_path() / "aof_stability_refused.exr";
+  std::ofstream(path, std::ios::binary) << bytes;
+  try {
+    GBuffer::read(path);
+    ADD_FAILURE() << "accepted, expected: " << expect;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(StabilityReaders, ExrWhoseAttributeClaimsGigabytesIsRefusedQuickly) {
   // Found by tests/fuzz/fuzz_field_exr: a 700-byte field EXR whose opaque attribute claims
   // ~200 MB made OpenEXR allocate (and ASan clear) it on every read: 7 s per read under ASan.
@@ -420,23 +446,11 @@ TEST(StabilityReaders, DataWindowSpanningTheIntRangeIsAClearError) {
   EXPECT_THROW(
       GBuffer::read(kFuzz / "regressions/fuzz_gbuffer_exr/ubsan-window-product-overflows.exr"),
       Error);
-  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const size_t at = bytes.find(std::string("dataWindow\0box2i\0", 17));
-  ASSERT_NE(at, std::string::npos);
-  const int32_t window[4] = {
-      std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::min(),
-      std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::max()};
-  std::memcpy(bytes.data() + at + 17 + 4, window, 16);
-  const auto path = std::filesystem::temp_directory_path() / "aof_stability_int_range.exr";
-  std::ofstream(path, std::ios::binary) << bytes;
-  try {
-    GBuffer::read(path);
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("4294967296x4294967296"), std::string::npos) << e.what();
-  }
-  std::filesystem::remove(path);
+  expectGBufferRefused(
+      withDataWindow(gbufferSeed(),
+                     {std::numeric_limits<int32_t>::min(), std::numeric_limits<int32_t>::min(),
+                      std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::max()}),
+      "4294967296x4294967296");
 }
 
 TEST(StabilityReaders, ADataWindowFarFromTheOriginReadsTheSamePixels) {
@@ -512,43 +526,18 @@ TEST(StabilityReaders, ABufferUriThatIsNoRegularFileIsAClearError) {
 TEST(StabilityReaders, ChunkOffsetsLongerThanTheFileAreRefused) {
   // The G-buffer seed with its data window rewritten to 1 x 2^25 pixels (within
   // kMaxExrPixels): uncompressed, one line a chunk, its offset table alone would be 256 MiB.
-  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const size_t window = bytes.find(std::string("dataWindow\0box2i\0", 17));
+  std::string bytes = withDataWindow(gbufferSeed(), {0, 0, 0, (1 << 25) - 1});
   const size_t compression = bytes.find(std::string("compression\0compression\0", 24));
-  ASSERT_NE(window, std::string::npos);
   ASSERT_NE(compression, std::string::npos);
-  const int32_t tall[4] = {0, 0, 0, (1 << 25) - 1};
-  std::memcpy(bytes.data() + window + 17 + 4, tall, 16);
   bytes[compression + 24 + 4] = 0;  // NO_COMPRESSION
-  const auto path = std::filesystem::temp_directory_path() / "aof_stability_tall.exr";
-  std::ofstream(path, std::ios::binary) << bytes;
-  try {
-    GBuffer::read(path);
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("33554432 chunks' offsets"), std::string::npos)
-        << e.what();
-  }
-  std::filesystem::remove(path);
+  expectGBufferRefused(bytes, "33554432 chunks' offsets");
 }
 
 TEST(StabilityReaders, StructuredAttributesMustEndAtTheirSize) {
   // The G-buffer seed with its channel list's size grown by 16 (OpenEXR would read the list and
   // then 16 bytes of it as the next attribute), then with a string vector whose element claims
   // more than the vector holds.
-  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
-  const std::string seed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto path = std::filesystem::temp_directory_path() / "aof_stability_structured.exr";
-  auto refused = [&](const std::string& bytes, const std::string& expect) {
-    std::ofstream(path, std::ios::binary) << bytes;
-    try {
-      GBuffer::read(path);
-      ADD_FAILURE() << "accepted, expected: " << expect;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
-    }
-  };
+  const std::string seed = gbufferSeed();
   const std::string chlist("channels\0chlist\0", 16);
   const size_t at = seed.find(chlist);
   ASSERT_NE(at, std::string::npos);
@@ -559,19 +548,18 @@ TEST(StabilityReaders, StructuredAttributesMustEndAtTheirSize) {
   grown.insert(at + chlist.size() + 4 + static_cast<size_t>(size), padding);
   size += 16;
   std::memcpy(grown.data() + at + chlist.size(), &size, 4);
-  refused(grown, "channel list that ends before its size");
+  expectGBufferRefused(grown, "channel list that ends before its size");
   // A stringvector attribute put first in the header: one element claiming 1000 bytes of 8.
   std::string vector = seed;
   const std::string attribute = std::string("names\0stringvector\0", 19) +
                                 std::string("\x08\0\0\0", 4) + std::string("\xe8\x03\0\0abcd", 8);
   vector.insert(8, attribute);
-  refused(vector, "string vector element that does not fit");
+  expectGBufferRefused(vector, "string vector element that does not fit");
   // A preview of 2^31 x 2^31 pixels in 8 bytes: 4 w h + 8 wraps to exactly 8 in 64 bits.
   std::string preview = seed;
   preview.insert(8, std::string("thumb\0preview\0", 14) + std::string("\x08\0\0\0", 4) +
                         std::string("\0\0\0\x80\0\0\0\x80", 8));
-  refused(preview, "preview image whose pixels are not its size");
-  std::filesystem::remove(path);
+  expectGBufferRefused(preview, "preview image whose pixels are not its size");
 }
 
 TEST(StabilityReaders, SeedFilesStillRead) {
@@ -583,21 +571,7 @@ TEST(StabilityReaders, SeedFilesStillRead) {
 
 TEST(StabilityReaders, HugeDataWindowIsAClearError) {
   // A valid G-buffer header whose data window is rewritten to 65536 x 65536.
-  std::ifstream in(kFuzz / "corpus/fuzz_gbuffer_exr/g.exr", std::ios::binary);
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const size_t at = bytes.find(std::string("dataWindow\0box2i\0", 17));
-  ASSERT_NE(at, std::string::npos);
-  const int32_t window[4] = {0, 0, 65535, 65535};
-  std::memcpy(bytes.data() + at + 17 + 4, window, 16);
-  const auto path = std::filesystem::temp_directory_path() / "aof_stability_huge.exr";
-  std::ofstream(path, std::ios::binary) << bytes;
-  try {
-    GBuffer::read(path);
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("65536x65536"), std::string::npos) << e.what();
-  }
-  std::filesystem::remove(path);
+  expectGBufferRefused(withDataWindow(gbufferSeed(), {0, 0, 65535, 65535}), "65536x65536");
 }
 
 }  // namespace
