@@ -73,6 +73,21 @@ std::vector<std::uint32_t> jobOrder(const std::vector<std::uint64_t>& estimate,
   return out;
 }
 
+// "tile (x,y)" for one-tile jobs; "job J: N tiles from (x,y)" with --job-tiles.
+std::string jobLabel(const FrameLayout& layout, std::uint32_t job) {
+  const std::vector<std::uint32_t> tiles = layout.tilesOfJob(job);
+  // Appended piece by piece: GCC 12 takes "(" + std::to_string(...) for an overlapping memcpy
+  // (a -Wrestrict false positive).
+  std::string first = "(";
+  first += std::to_string(tiles.front() % layout.tilesX());
+  first += ',';
+  first += std::to_string(tiles.front() / layout.tilesX());
+  first += ')';
+  if (layout.jobTilesX * layout.jobTilesY == 1) return "tile " + first;
+  return "job " + std::to_string(job) + ": " + std::to_string(tiles.size()) + " tiles from " +
+         first;
+}
+
 }  // namespace
 
 SpuEngine::SpuEngine(SpuEngineOptions options) : options_(options) {
@@ -89,6 +104,7 @@ void SpuEngine::prepare(const GBuffer& gbuffer, const apply::FieldSet& fields,
   FrameLayout& layout = frame_->layout;
   layout.jobTilesX = options_.jobTilesX;
   layout.jobTilesY = options_.jobTilesY;
+  layout.largestTile = largestTileBuffers(layout);
   valid_.assign(gbuffer.pixels(), 0.0f);
   for (std::size_t i = 0; i < gbuffer.pixels(); ++i) {
     glm::dvec3 n;
@@ -140,12 +156,7 @@ void SpuEngine::run(AoImage& out) {
     NativeMachine& native = spu.native;
     CountingMachine& counting = spu.counting;
     for (std::uint32_t j; !failed && (j = next++) < jobs;) {
-      const std::uint32_t first = layout.tilesOfJob(j).front();
-      std::string label = "tile (" + std::to_string(first % layout.tilesX()) + "," +
-                          std::to_string(first / layout.tilesX()) + ")";
-      if (layout.jobTilesX * layout.jobTilesY > 1)
-        label = "job " + std::to_string(j) + ": " + std::to_string(layout.tilesOfJob(j).size()) +
-                " tiles from " + label.substr(5);
+      const std::string label = jobLabel(layout, j);
       try {
         mfc.beginJob(label);
         summaries[j] = options_.countCycles

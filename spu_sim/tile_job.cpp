@@ -5,6 +5,7 @@
 #include <cstring>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include "spu_sim/block_cull.h"
 #include "spu_sim/compute_segment.h"
@@ -185,7 +186,8 @@ class JobProgram {
   std::vector<std::uint32_t> tiles_;
   TileJobSummary summary_;
 
-  // Job-level buffers, sized for the job's largest tile.
+  // Job-level buffers: the input sets sized for the frame's largest tile (one of them takes
+  // the next job's input), the AO product and bytes for the job's own tiles.
   InputSet inputs_[2];
   LsBuffer cullTable_, acc_, aoBytes_[2], aoLists_[2];
   std::uint32_t inputBytes_ = 0, classBytes_ = 0, cullBytes_ = 0;
@@ -194,27 +196,6 @@ class JobProgram {
   // Kept for later tiles: records always, whole textures while the budget lasts.
   std::uint32_t residentBudget_ = 0, residentBytes_ = 0;
 };
-
-// The largest of every tile of the frame: what the next job's input and the previous job's
-// AO bytes, both held while this job runs, may need. Widths and AO alignment change along a
-// row, heights down a column.
-struct TileBounds {
-  std::uint32_t height = 0, inputStride = 0, classStride = 0, aoStride = 0, aoElements = 0;
-};
-
-TileBounds frameTileBounds(const FrameLayout& f) {
-  TileBounds b;
-  for (std::uint32_t ty = 0; ty < f.tilesY(); ++ty)
-    b.height = std::max(b.height, tileGeometry(f, ty * f.tilesX()).height);
-  for (std::uint32_t tx = 0; tx < f.tilesX(); ++tx) {
-    const TileGeometry g = tileGeometry(f, tx);  // row 0: the full height, if any row has it
-    b.inputStride = std::max(b.inputStride, g.inputStride);
-    b.classStride = std::max(b.classStride, g.classStride);
-    b.aoStride = std::max(b.aoStride, g.aoStride);
-    b.aoElements = std::max(b.aoElements, aoListElements(f, g));
-  }
-  return b;
-}
 
 template <SpuMachine B>
 void JobProgram<B>::allocateJobBuffers() {
@@ -228,7 +209,9 @@ void JobProgram<B>::allocateJobBuffers() {
     aoElements = std::max(aoElements, aoListElements(frame_, g));
     anyInput = anyInput || needsInput(tile);
   }
-  const TileBounds all = frameTileBounds(frame_);
+  const TileBuffers& all = frame_.largestTile;
+  if (all.height == 0)
+    throw std::logic_error("runTileJob: FrameLayout::largestTile not set (largestTileBuffers)");
   if (anyInput) {
     // Both sets are sized for any tile of the frame: one of them takes the next job's input.
     const bool prefetchNormals = frame_.prefetchNormals;
@@ -325,7 +308,6 @@ TileJobSummary JobProgram<B>::run() {
   if (!inputTiles.empty())
     getInput(tileGeometry(frame_, tiles_[inputTiles[0]]), inputs_[0], kTagInputs[0], true);
 
-  bool anyCandidates = false;
   for (std::size_t t = 0, k = 0; t < tiles_.size(); ++t) {
     const std::uint32_t mark = ls_.mark();
     if (t >= 2) mfc_.waitTags(1u << kTagOutput[t % 2]);  // the AO bytes of tile t - 2 are out
@@ -337,7 +319,6 @@ TileJobSummary JobProgram<B>::run() {
         mfc_.markNextJobPrefetch();
       }
       runTile(t, inputs_[k % 2], kTagInputs[k % 2], k + 1 < inputTiles.size());
-      anyCandidates = true;
       ++k;
     } else {
       // No field's or decal's screen rectangle reaches the tile (the PPU's binning, a flag in
@@ -354,8 +335,8 @@ TileJobSummary JobProgram<B>::run() {
   }
   // Only the last tile's AO bytes stay in flight into the next job.
   if (tiles_.size() >= 2) mfc_.waitTags(1u << kTagOutput[tiles_.size() % 2]);
-  summary_.noCandidates = !anyCandidates;
-  summary_.empty = anyCandidates && summary_.emptyTiles == inputTiles.size();
+  summary_.noCandidates = inputTiles.empty();
+  summary_.empty = !inputTiles.empty() && summary_.emptyTiles == inputTiles.size();
   summary_.lsHighWater = ls_.jobHighWater();
   return summary_;
 }
@@ -567,11 +548,9 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
     const Resident& r = *tileRecords[s];
     return ls_.span<const std::byte>(r.buffer).subspan(r.offset, sizeof(FieldEvalRecord));
   };
-  auto fieldOf = [&](std::uint32_t s) {
-    FieldEvalRecord field;
-    std::memcpy(&field, recordOf(s).data(), sizeof field);
-    return field;
-  };
+  std::vector<FieldEvalRecord> fields(n);  // the records as the job's code reads them
+  for (std::uint32_t i = 0; i < n; ++i)
+    std::memcpy(&fields[i], recordOf(i).data(), sizeof(FieldEvalRecord));
 
   const LsBuffer textureLists[2] = {
       ls_.allocate("texture DMA list A", kMaxTextureListElements * sizeof(DmaListElement), 16),
@@ -593,12 +572,12 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
       residentNow[s] = textures_[entry]->buffer;
       continue;
     }
-    const std::uint32_t bytes = roundUp(fieldOf(s).textureBytes, 128);
+    const std::uint32_t bytes = roundUp(survivors[s].textureBytes, 128);
     if (!laterInput || residentBytes_ + bytes > residentBudget_ ||
         bytes > (ls_.capacity() - ls_.used()) / 2)
       continue;
-    textures_[entry] = Resident{
-        ls_.allocateTop("texture " + fieldName(fieldNames_, entry), fieldOf(s).textureBytes, 128)};
+    textures_[entry] = Resident{ls_.allocateTop("texture " + fieldName(fieldNames_, entry),
+                                                survivors[s].textureBytes, 128)};
     residentBytes_ += bytes;
     residentNow[s] = textures_[entry]->buffer;
     fetchResident[s] = true;
@@ -608,7 +587,7 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
   const std::uint32_t slotBudget = free > 256 ? (free - 256) / 256 * 128 : 0;
   std::vector<Piece> pieces;
   for (std::uint32_t s = 0; s < n; ++s) {
-    const FieldEvalRecord field = fieldOf(s);
+    const FieldEvalRecord& field = fields[s];
     const std::string name = fieldName(fieldNames_, survivors[s].entry);
     TextureWindow whole;
     whole.y1 = whole.ownY1 = field.res[1] - 1;
@@ -665,7 +644,7 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
     if (!p.fetch) return;
     const Survivor& s = survivors[p.survivor];
     const std::vector<DmaListElement> elements =
-        textureWindowElements(fieldOf(p.survivor), p.window, s.textureEa);
+        textureWindowElements(fields[p.survivor], p.window, s.textureEa);
     mfc_.getl(target(i), 0, highWord(s.textureEa), placeList(ls_, textureLists[i % 2], 0, elements),
               kTagTexture + i % 2, label(p) + " texture");
     summary_.textureBytes += p.window.bytes();
@@ -698,6 +677,21 @@ void JobProgram<B>::fieldsOfTile(const TileGeometry& g, TileView& view,
 }
 
 }  // namespace
+
+TileBuffers largestTileBuffers(const FrameLayout& f) {
+  // Widths and AO alignment change along a row, heights down a column.
+  TileBuffers b;
+  for (std::uint32_t ty = 0; ty < f.tilesY(); ++ty)
+    b.height = std::max(b.height, tileGeometry(f, ty * f.tilesX()).height);
+  for (std::uint32_t tx = 0; tx < f.tilesX(); ++tx) {
+    const TileGeometry g = tileGeometry(f, tx);  // row 0: the full height, if any row has it
+    b.inputStride = std::max(b.inputStride, g.inputStride);
+    b.classStride = std::max(b.classStride, g.classStride);
+    b.aoStride = std::max(b.aoStride, g.aoStride);
+    b.aoElements = std::max(b.aoElements, aoListElements(f, g));
+  }
+  return b;
+}
 
 template <SpuMachine B>
 TileJobSummary runTileJob(B& machine, Mfc& mfc, const FrameLayout& frame, std::uint32_t job,

@@ -17,6 +17,12 @@
 
 namespace aof::spu {
 
+// The buffer sizes of the frame's largest tile (largestTileBuffers): what a job holds for the
+// next job's input and the previous job's AO bytes, whatever its own tiles.
+struct TileBuffers {
+  std::uint32_t height = 0, inputStride = 0, classStride = 0, aoStride = 0, aoElements = 0;
+};
+
 // Where a frame lives in main memory and what every job knows about it: plain numbers a
 // job's parameter block would carry.
 struct FrameLayout {
@@ -38,7 +44,8 @@ struct FrameLayout {
   // Per tile: 1 where some field's screen rectangle overlaps the tile, as the PPU bins them
   // when it builds the job list; a tile without one fetches nothing. Empty: every tile culls.
   std::vector<std::uint8_t> tileCandidates;
-  DecalLayout decals;  // the decal table (decal_table.h); tileCandidates leaves out its tiles
+  DecalLayout decals;       // the decal table (decal_table.h); tileCandidates leaves out its tiles
+  TileBuffers largestTile;  // the PPU sets it once per frame: largestTileBuffers(*this)
 
   std::uint32_t tilesX() const { return (width + tile - 1) / tile; }
   std::uint32_t tilesY() const { return (height + tile - 1) / tile; }
@@ -83,6 +90,9 @@ struct TileJobSummary {
   std::uint64_t decalRectanglePixels = 0, decalPixelsEvaluated = 0;  // DecalPassSummary
   std::uint32_t lsHighWater = 0;                                     // reserve included
 };
+
+// Over every tile of the frame, the largest of each buffer dimension.
+TileBuffers largestTileBuffers(const FrameLayout& frame);
 
 // Runs job `job` (FrameLayout::tilesOfJob) on `machine`. With the CountingMachine every
 // compute segment is counted; with the NativeMachine `costs` gives the cycles. `fieldNames`
