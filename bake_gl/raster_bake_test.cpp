@@ -241,6 +241,17 @@ TEST(RasterBake, SameResultWhateverTheBatch) {
   // Slot 5 of the second batch vs slot 0 of a batch of one: the atlas tile differs.
   const Cone a = toCone(all[37]), b = toCone(one[0]);
   EXPECT_NEAR(a.A, b.A, 1e-3);
+  // The render culls a batch while the one before it is drawn: the sums are those of the
+  // batches (32 voxels each) rendered one call at a time, bit for bit.
+  std::vector<ConeSums> first(32), rest(eyes.size() - 32);
+  renderer->render(std::span(eyes).first(32), first);
+  renderer->render(std::span(eyes).subspan(32), rest);
+  for (size_t i = 0; i < eyes.size(); ++i) {
+    const ConeSums& batched = i < 32 ? first[i] : rest[i - 32];
+    EXPECT_EQ(all[i].weightedDirection, batched.weightedDirection) << i;
+    EXPECT_EQ(all[i].covered, batched.covered) << i;
+    EXPECT_EQ(all[i].backFacing, batched.backFacing) << i;
+  }
 }
 
 }  // namespace

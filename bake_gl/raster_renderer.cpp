@@ -256,10 +256,19 @@ class RasterRenderer final : public ConeRenderer {
     gl::checkError(gl_, "raster bake setup");
   }
 
+  // Batch by batch, with the next batch culled on the CPU while GL (llvmpipe's rasteriser
+  // threads, or a GPU) renders the one just submitted, before its reduction is read back.
   void render(std::span<const glm::dvec3> centres, std::span<ConeSums> out) override {
+    auto count = [&](size_t first) { return std::min<size_t>(kSlots, centres.size() - first); };
+    if (centres.empty()) return;
+    cullBatch(centres.first(count(0)));
+    drawBatch();
     for (size_t first = 0; first < centres.size(); first += kSlots) {
-      const size_t count = std::min<size_t>(kSlots, centres.size() - first);
-      renderBatch(centres.subspan(first, count), out.subspan(first, count));
+      const size_t next = first + kSlots;
+      const bool more = next < centres.size();
+      if (more) cullBatch(centres.subspan(next, count(next)));
+      reduceBatch(out.subspan(first, count(first)));
+      if (more) drawBatch();
     }
   }
 
@@ -450,7 +459,8 @@ class RasterRenderer final : public ConeRenderer {
     }
   }
 
-  void renderBatch(std::span<const glm::dvec3> centres, std::span<ConeSums> out) {
+  // The batch's triangles for every voxel's six faces, into indices_ and vertices_.
+  void cullBatch(std::span<const glm::dvec3> centres) {
     const double kSqrt2 = std::sqrt(2.0);
     indices_.clear();
     vertices_.clear();
@@ -591,7 +601,10 @@ class RasterRenderer final : public ConeRenderer {
       if (stats_) stats_->trianglesNaive += 6 * levels_[0].indices.size() / 3;
     }
     if (stats_) stats_->trianglesSubmitted += indices_.size() / 3;
+  }
 
+  // Clears the atlas and draws the culled batch into it; the flush starts GL on it.
+  void drawBatch() {
     gl_.BindFramebuffer(GL_FRAMEBUFFER, fbo_.id());
     gl_.Viewport(0, 0, atlasW_, atlasH_);
     gl_.ClearColor(0, 0, 0, 0);
@@ -619,6 +632,11 @@ class RasterRenderer final : public ConeRenderer {
                        nullptr);
       for (int k = 0; k < 4; ++k) gl_.Disable(GL_CLIP_DISTANCE0_EXT + k);
     }
+    gl_.Flush();
+  }
+
+  // The drawn batch's cone sums: reduced in the atlas, five numbers per voxel read back.
+  void reduceBatch(std::span<ConeSums> out) {
     gl_.UseProgram(reduce_.id());
     gl_.ActiveTexture(GL_TEXTURE0);
     gl_.BindTexture(GL_TEXTURE_2D, atlas_.id());
@@ -626,14 +644,13 @@ class RasterRenderer final : public ConeRenderer {
     gl_.Uniform1i(gl_.GetUniformLocation(reduce_.id(), "tileSize"), n_);
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, weightBuffer_.id());
     gl_.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, sumBuffer_.id());
-    gl_.DispatchCompute(static_cast<GLuint>(centres.size()), 1, 1);
+    gl_.DispatchCompute(static_cast<GLuint>(out.size()), 1, 1);
     gl_.MemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT);
     gl_.BindBuffer(GL_SHADER_STORAGE_BUFFER, sumBuffer_.id());
-    const auto* sums = static_cast<const float*>(
-        gl_.MapBufferRange(GL_SHADER_STORAGE_BUFFER, 0,
-                           static_cast<GLsizeiptr>(centres.size() * 32), GL_MAP_READ_BIT));
+    const auto* sums = static_cast<const float*>(gl_.MapBufferRange(
+        GL_SHADER_STORAGE_BUFFER, 0, static_cast<GLsizeiptr>(out.size() * 32), GL_MAP_READ_BIT));
     if (!sums) throw Error("raster bake: cannot map the reduction buffer");
-    for (size_t s = 0; s < centres.size(); ++s) {
+    for (size_t s = 0; s < out.size(); ++s) {
       const float* v = sums + 8 * s;
       out[s].weightedDirection = glm::dvec3(v[0], v[1], v[2]);
       out[s].covered = v[3];

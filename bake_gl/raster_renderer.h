@@ -4,7 +4,7 @@
 // levels, a level chosen per voxel and per cell of a 4^3 grid over the object so that its
 // error, seen from the voxel at the cell's nearest point, stays under `lodErrorTexels` of a
 // cubemap texel; the reduction to cone sums in a compute shader, so only five numbers per
-// voxel are read back.
+// voxel are read back, after the next batch has been culled on the CPU while GL drew this one.
 // Back faces: for a voxel outside every closed, outward-facing component of the mesh (its
 // winding number along a ray, counted only when no crossing is near an edge), the back faces
 // of those components are not drawn, since none of them can be the nearest surface there;
