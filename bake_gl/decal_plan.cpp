@@ -47,10 +47,11 @@ glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& worl
   for (size_t i = 0; i < scene.nodes().size(); ++i) {
     const Node& n = scene.nodes()[i];
     if (!n.inScene || n.mesh < 0 || scene.isInSubtree(static_cast<int>(i), node)) continue;
-    const Box nb = scene.meshes()[n.mesh].geometry.bounds().transformed(n.world);
+    const TriangleMesh mesh = scene.nodeMesh(static_cast<int>(i), n.world);
+    const Box nb = mesh.bounds();
     if (nb.max.x < b.min.x || nb.min.x > b.max.x || nb.max.z < b.min.z || nb.min.z > b.max.z)
       continue;
-    ground.append(scene.meshes()[n.mesh].geometry, n.world);
+    ground.append(mesh, glm::dmat4(1.0));
   }
   // Probe the footprint's centre and eight points towards its corners and sides.
   std::optional<double> level;

@@ -15,6 +15,7 @@
 #include "base/tinygltf_config.h"
 
 #include "base/error.h"
+#include "base/gltf_meshopt.h"
 #include "base/hash.h"
 
 namespace aof {
@@ -78,6 +79,15 @@ class Loader {
       }
     }
     return out;
+  }
+
+  // The values per element of an accessor (1 for SCALAR, 3 for VEC3, ...).
+  int accessorComponents(int index, const std::string& role) const {
+    if (index < 0 || index >= static_cast<int>(m_.accessors.size()))
+      fail(role + " refers to accessor " + std::to_string(index) + ", which does not exist");
+    const int n = tinygltf::GetNumComponentsInType(m_.accessors[index].type);
+    if (n <= 0) fail(role + ": accessor " + std::to_string(index) + " has an unknown type");
+    return n;
   }
 
   std::vector<uint32_t> readIndices(int index, size_t vertexCount, const std::string& role) const {
@@ -202,6 +212,72 @@ glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::s
   return m;
 }
 
+constexpr size_t kMaxInstances = size_t{1} << 22;  // 256 MiB of transforms
+
+// EXT_mesh_gpu_instancing (KhronosGroup/glTF, extensions/2.0/Vendor/EXT_mesh_gpu_instancing):
+// one transform T * R * S per instance, in the node's space, from accessors of one count
+// (any component type the reader takes, so KHR_mesh_quantization's normalised rotations and
+// integer translations read too); attributes named with a leading underscore are the
+// application's own and only count. Unset when the node does not use the extension.
+std::optional<std::vector<glm::dmat4>> instanceTransforms(const tinygltf::Node& n, const Loader& L,
+                                                          const std::string& label) {
+  if (n.extensions.count("EXT_mesh_gpu_instancing") == 0) return std::nullopt;
+  const json extensions = json::parse(n.extensions_json_string, nullptr, false);
+  const std::string where = label + " EXT_mesh_gpu_instancing";
+  if (!extensions.is_object() || !extensions.contains("EXT_mesh_gpu_instancing") ||
+      !extensions["EXT_mesh_gpu_instancing"].is_object())
+    L.fail(where + " is not an object");
+  const json& ext = extensions["EXT_mesh_gpu_instancing"];
+  if (!ext.contains("attributes") || !ext["attributes"].is_object() || ext["attributes"].empty())
+    L.fail(where + " has no attributes");
+  std::optional<size_t> count;
+  std::vector<double> translation, rotation, scale;
+  for (const auto& [name, value] : ext["attributes"].items()) {
+    if (!value.is_number_integer() || value.get<int64_t>() < 0 ||
+        value.get<int64_t>() > std::numeric_limits<int>::max())
+      L.fail(where + " attribute " + name + " is not an accessor index");
+    const int accessor = static_cast<int>(value.get<int64_t>());
+    const std::string role = where + " " + name;
+    int components = name == "TRANSLATION" || name == "SCALE" ? 3 : name == "ROTATION" ? 4 : 0;
+    if (components == 0 && name.rfind('_', 0) != 0)
+      L.fail(where + " has the unknown attribute " + name);
+    if (components == 0) components = L.accessorComponents(accessor, role);
+    std::vector<double> values = L.readAccessor(accessor, components, role);
+    const size_t n = values.size() / components;
+    if (n > kMaxInstances)
+      L.fail(where + " has more than " + std::to_string(kMaxInstances) + " instances");
+    if (count && *count != n)
+      L.fail(where + ": attribute " + name + " has " + std::to_string(n) +
+             " instances where another has " + std::to_string(*count));
+    count = n;
+    for (double v : values)
+      if (!std::isfinite(v) || std::abs(v) > 1e30) L.fail(role + " holds a non-finite value");
+    if (name == "TRANSLATION") translation = std::move(values);
+    if (name == "ROTATION") rotation = std::move(values);
+    if (name == "SCALE") scale = std::move(values);
+  }
+  std::vector<glm::dmat4> out(*count, glm::dmat4(1.0));
+  for (size_t i = 0; i < *count; ++i) {
+    glm::dmat4& m = out[i];
+    if (!translation.empty())
+      m = glm::translate(
+          m, glm::dvec3(translation[3 * i], translation[3 * i + 1], translation[3 * i + 2]));
+    if (!rotation.empty()) {
+      const glm::dquat q(rotation[4 * i + 3], rotation[4 * i], rotation[4 * i + 1],
+                         rotation[4 * i + 2]);
+      const double len = glm::length(q);
+      if (!(len > 1e-12) || !std::isfinite(len))
+        L.fail(where + " ROTATION of instance " + std::to_string(i) + " is zero or not finite");
+      m = m * glm::mat4_cast(q / len);
+    }
+    if (!scale.empty())
+      m = glm::scale(m, glm::dvec3(scale[3 * i], scale[3 * i + 1], scale[3 * i + 2]));
+    if (!finite(m))
+      L.fail(where + ": instance " + std::to_string(i) + " has a non-finite transform");
+  }
+  return out;
+}
+
 // extras.aofield may arrive as an object or, from some exporters, as a JSON string.
 std::optional<json> extrasEntry(const json& extras, const char* key) {
   if (!extras.is_object() || !extras.contains(key)) return std::nullopt;
@@ -298,6 +374,20 @@ bool readBufferFile(std::vector<unsigned char>* out, std::string* err, const std
   return true;
 }
 
+// Whether the occlusion of a file that requires `ext` is what this loader reads from it:
+// appearance (materials, textures, lights) casts none, and KHR_mesh_quantization's integer
+// positions are read like any accessor (its scales live in the node transforms), and
+// EXT_mesh_gpu_instancing's copies are made below (EXT_meshopt_compression is decoded before
+// tinygltf reads the file).  Geometry this loader cannot decode (KHR_draco_mesh_compression,
+// KHR_meshopt_compression) is refused rather than baked wrong.
+bool readsWithout(const std::string& ext) {
+  for (const char* prefix : {"KHR_materials_", "KHR_texture_", "EXT_texture_", "MSFT_texture_"})
+    if (ext.rfind(prefix, 0) == 0) return true;
+  return ext == "KHR_mesh_quantization" || ext == "EXT_mesh_gpu_instancing" ||
+         ext == "KHR_lights_punctual" || ext == "KHR_xmp_json_ld" ||
+         ext == "EXT_lights_image_based";
+}
+
 }  // namespace
 
 Scene Scene::load(const std::filesystem::path& path) {
@@ -323,16 +413,27 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
                       nullptr);
   tinygltf::Model model;
   std::string err, warn;
-  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-  const bool isGlb = bytes.size() >= 4 && std::memcmp(data, "glTF", 4) == 0;
-  bool ok;
   const std::string base = baseDir.empty() ? std::string(".") : baseDir.string();
+  // tinygltf cannot read EXT_meshopt_compression's fallback buffers: such a file is decoded
+  // first, into a plain GLB.
+  const std::optional<std::vector<unsigned char>> decoded = decodeMeshoptCompression(
+      bytes, displayName, base,
+      [](std::vector<unsigned char>* out, std::string* why, const std::string& path) {
+        return readBufferFile(out, why, path, nullptr);
+      });
+  const std::span<const std::byte> input =
+      decoded ? std::as_bytes(std::span(decoded->data(), decoded->size())) : bytes;
+  if (input.size() > std::numeric_limits<unsigned int>::max())
+    throw Error(displayName + ": file too large");
+  const auto* data = reinterpret_cast<const unsigned char*>(input.data());
+  const bool isGlb = input.size() >= 4 && std::memcmp(data, "glTF", 4) == 0;
+  bool ok;
   if (isGlb) {
-    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(bytes.size()),
+    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(input.size()),
                                    base);
   } else {
     ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
-                                  static_cast<unsigned>(bytes.size()), base);
+                                  static_cast<unsigned>(input.size()), base);
   }
   if (!ok) {
     std::string first = err.substr(0, err.find('\n'));
@@ -342,11 +443,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   Loader L(model, displayName);
   if (model.asset.version.rfind("2.", 0) != 0)
     L.fail("asset.version is '" + model.asset.version + "', not 2.x");
-  for (const std::string& ext : model.extensionsRequired) {
-    if (ext != "KHR_materials_unlit" && ext != "KHR_texture_transform" &&
-        ext != "KHR_materials_emissive_strength")
-      L.fail("requires the unsupported extension " + ext);
-  }
+  for (const std::string& ext : model.extensionsRequired)
+    if (!readsWithout(ext)) L.fail("requires the unsupported extension " + ext);
 
   Scene scene;
   scene.displayName_ = displayName;
@@ -438,6 +536,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     if (gn.mesh >= static_cast<int>(model.meshes.size()))
       L.fail(label + " refers to a missing mesh");
     node.mesh = gn.mesh;
+    node.instances = instanceTransforms(gn, L, label);
     if (gn.camera >= static_cast<int>(model.cameras.size()))
       L.fail(label + " refers to a missing camera");
     node.camera = gn.camera;
@@ -517,6 +616,18 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
       L.fail("scene root node " + std::to_string(r) + " has a parent");
     walk(r, glm::dmat4(1.0));
   }
+  // A mesh can be drawn by many nodes and many instances: a small file can ask for more
+  // triangles than any machine holds.
+  size_t triangles = 0;
+  for (const Node& node : scene.nodes_) {
+    if (!node.inScene || node.mesh < 0) continue;
+    const size_t copies = node.instances ? node.instances->size() : 1;  // <= kMaxInstances
+    triangles +=
+        std::min(copies * scene.meshes_[node.mesh].geometry.triangleCount(), kMaxTriangles + 1);
+    if (triangles > kMaxTriangles)
+      L.fail("the scene draws more than " + std::to_string(kMaxTriangles) +
+             " triangles (its meshes with every node and instance that draws them)");
+  }
 
   // Cameras: perspective ones, named after the first scene node that uses them.
   for (size_t ci = 0; ci < model.cameras.size(); ++ci) {
@@ -549,12 +660,28 @@ int Scene::findNode(const std::string& name) const {
   return -1;
 }
 
+void Scene::appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transform) const {
+  const Node& n = nodes_[node];
+  if (n.mesh < 0) return;
+  if (!n.instances) {
+    out.append(meshes_[n.mesh].geometry, transform);
+    return;
+  }
+  for (const glm::dmat4& instance : *n.instances)
+    out.append(meshes_[n.mesh].geometry, transform * instance);
+}
+
+TriangleMesh Scene::nodeMesh(int node, const glm::dmat4& transform) const {
+  TriangleMesh out;
+  appendNodeMesh(out, node, transform);
+  return out;
+}
+
 TriangleMesh Scene::subtreeGeometry(int root) const {
   TriangleMesh out;
   std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& toRoot) {
-    const Node& n = nodes_[i];
-    if (n.mesh >= 0) out.append(meshes_[n.mesh].geometry, toRoot);
-    for (int c : n.children) walk(c, toRoot * nodes_[c].local);
+    appendNodeMesh(out, i, toRoot);
+    for (int c : nodes_[i].children) walk(c, toRoot * nodes_[c].local);
   };
   walk(root, glm::dmat4(1.0));
   return out;
@@ -566,7 +693,7 @@ TriangleMesh Scene::worldGeometry(std::vector<int>* nodeOfTriangle) const {
   for (size_t i = 0; i < nodes_.size(); ++i) {
     const Node& n = nodes_[i];
     if (!n.inScene || n.mesh < 0) continue;
-    out.append(meshes_[n.mesh].geometry, n.world);
+    appendNodeMesh(out, static_cast<int>(i), n.world);
     if (nodeOfTriangle) nodeOfTriangle->resize(out.triangleCount(), static_cast<int>(i));
   }
   return out;

@@ -36,6 +36,9 @@ struct Node {
   glm::dmat4 local{1.0};
   glm::dmat4 world{1.0};
   int mesh = -1;
+  // EXT_mesh_gpu_instancing: the mesh drawn once per transform, each in the node's space
+  // (world * instance); unset when the node draws its mesh once, as it is.
+  std::optional<std::vector<glm::dmat4>> instances;
   int camera = -1;
   bool inScene = false;  // reachable from the default scene
   std::optional<FieldSpec> field;
@@ -71,6 +74,11 @@ class Scene {
   const std::vector<CameraDef>& cameras() const { return cameras_; }
 
   int findNode(const std::string& name) const;  // -1 if absent
+  // The most triangles a scene may draw, every node and instance of each mesh counted.
+  static constexpr size_t kMaxTriangles = size_t{1} << 26;
+
+  // The node's own mesh (every instance of it) under `transform`; empty when it has none.
+  TriangleMesh nodeMesh(int node, const glm::dmat4& transform) const;
   // The geometry of the node's subtree in the node's own space (its own transform left out).
   TriangleMesh subtreeGeometry(int node) const;
   // Every mesh instance of the default scene in world space; `nodeOfTriangle`, when given,
@@ -81,6 +89,8 @@ class Scene {
   Box worldBounds() const;
 
  private:
+  void appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transform) const;
+
   std::string displayName_;
   std::string contentHash_;
   std::vector<Node> nodes_;

@@ -1,7 +1,9 @@
 """aofield bake through its command line: outputs, determinism and every bad-input case."""
+import base64
 import filecmp
 import json
 import os
+import shutil
 import struct
 import subprocess
 import tempfile
@@ -183,6 +185,93 @@ class BakeCli(unittest.TestCase):
         for bad in ("-0.1", "0.6", "nan", "inf"):
             self.refuse(scene, "--refine", bad, expect="--refine")
         self.refuse(scene, "--refine", "0.02", "--server", "http://127.0.0.1:9", expect="--refine")
+
+    @unittest.skipUnless(shutil.which("gltfpack"), "needs gltfpack (Debian package gltfpack)")
+    def test_gltfpack_output_bakes_as_its_source(self):
+        # gltfpack, as build pipelines run it: EXT_meshopt_compression (the fallback buffer
+        # holds no data), with and without KHR_mesh_quantization's 14-bit positions, as .glb
+        # and as .gltf beside a .bin or with the .bin embedded as a data URI. Each bakes the
+        # field its source does: within 1/255 losslessly compressed (the triangles come in
+        # another order), and within 2/255 quantised (14-bit positions move the surface by up
+        # to half a step of the quantisation grid; 0 and 1 measured).
+        scene = self.scene(gw.sphere_scene(res=(8, 8, 8)))
+        r = run("bake", scene, "-o", os.path.join(self.dir, "plain"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        plain = self.runtime_alpha(os.path.join(self.dir, "plain"))
+        for name, flags, tolerance in (("lossless.glb", ["-cc", "-noq"], 1),
+                                       ("quantised.glb", ["-cc"], 2),
+                                       ("quantised.gltf", ["-c"], 2)):
+            packed = os.path.join(self.dir, name)
+            p = subprocess.run(["gltfpack", "-i", scene, "-o", packed, "-kn", "-ke"] + flags,
+                               capture_output=True, text=True, timeout=120)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            with open(packed, "rb") as f:
+                self.assertIn(b"EXT_meshopt_compression", f.read())
+            variants = [(name, packed)]
+            if name.endswith(".gltf"):
+                with open(packed) as f:
+                    doc = json.load(f)
+                for b in doc["buffers"]:
+                    if "uri" in b:
+                        with open(os.path.join(self.dir, b["uri"]), "rb") as f:
+                            b["uri"] = ("data:application/octet-stream;base64," +
+                                        base64.b64encode(f.read()).decode())
+                embedded = os.path.join(self.dir, "embedded.gltf")
+                gw.write(embedded, doc)
+                variants.append(("embedded.gltf", embedded))
+            for label, path in variants:
+                out = os.path.join(self.dir, "out-" + label)
+                r = run("bake", path, "-o", out, "--quiet")
+                self.assertEqual(r.returncode, 0, label + ": " + r.stderr)
+                alpha = self.runtime_alpha(out)
+                self.assertEqual(len(alpha), len(plain), label)
+                self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, plain)), tolerance,
+                                     label)
+
+    @unittest.skipUnless(shutil.which("gltfpack"), "needs gltfpack (Debian package gltfpack)")
+    def test_gpu_instanced_meshes_bake_as_their_copies(self):
+        # Four nodes drawing one ball mesh, as gltfpack -mi writes them: one node with
+        # EXT_mesh_gpu_instancing (float TRS; with -c also meshopt-compressed and quantised).
+        # gltfpack drops the named node that carried the field, so it is put back as the
+        # instanced node's parent. The field is the one the four copies bake: within 1/255
+        # (the TRS products round differently from the four node transforms), 2/255
+        # quantised (1 measured for both).
+        pos, idx = gw.uv_sphere(0.4, (0.0, 0.0, 0.0), 16, 8)
+        gp, gi = gw.quad()
+        doc = gw.document([{"name": "Ball", "pos": pos, "idx": idx},
+                           {"name": "Ground", "pos": gp, "idx": gi}])
+        balls = [{"mesh": 0, "translation": [x, 0.4, z]}
+                 for x, z in ((-1, -1), (1, -1), (-1, 1), (1.2, 1))]
+        doc["nodes"] = [{"name": "Balls", "extras": {"aofield": {"res": [8, 4, 8]}},
+                         "children": [2, 3, 4, 5]}, doc["nodes"][1]] + balls
+        doc["scenes"] = [{"nodes": [0, 1]}]
+        source = self.scene(doc)
+        r = run("bake", source, "-o", os.path.join(self.dir, "copies"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        copies = self.runtime_alpha(os.path.join(self.dir, "copies"), "Balls")
+        for name, flags, tolerance in (("instanced.gltf", ["-noq"], 1),
+                                       ("instanced-packed.gltf", ["-c"], 2)):
+            packed = os.path.join(self.dir, name)
+            p = subprocess.run(["gltfpack", "-i", source, "-o", packed, "-ke", "-mi"] + flags,
+                               capture_output=True, text=True, timeout=120)
+            self.assertEqual(p.returncode, 0, p.stderr)
+            with open(packed) as f:
+                d = json.load(f)
+            self.assertIn("EXT_mesh_gpu_instancing", d["extensionsRequired"])
+            instanced = [i for i, n in enumerate(d["nodes"])
+                         if "EXT_mesh_gpu_instancing" in n.get("extensions", {})]
+            self.assertEqual(len(instanced), 1, d["nodes"])
+            d["nodes"].append({"name": "Balls", "extras": {"aofield": {"res": [8, 4, 8]}},
+                               "children": instanced})
+            roots = d["scenes"][0]["nodes"]
+            d["scenes"][0]["nodes"] = [n for n in roots if n not in instanced] + [len(d["nodes"]) - 1]
+            gw.write(packed, d)
+            out = os.path.join(self.dir, "out-" + name)
+            r = run("bake", packed, "-o", out, "--quiet")
+            self.assertEqual(r.returncode, 0, name + ": " + r.stderr)
+            alpha = self.runtime_alpha(out, "Balls")
+            self.assertEqual(len(alpha), len(copies), name)
+            self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, copies)), tolerance, name)
 
     def test_bad_flags(self):
         scene = self.scene(gw.sphere_scene())

@@ -2,10 +2,12 @@
 """Writes the fuzzers' seed corpora (tests/fuzz/corpus/<target>/): small valid inputs made by
 the project's own tools.  Usage: make_corpus.py AOFIELD_EXECUTABLE
 The glTF seeds come from tests/cli/gltf_writer.py (plus a GLB, a strip, a sparse accessor, a
-camera, a hierarchy with a mirrored node); the .aofield, field EXR, G-buffer and AO image come
+camera, a hierarchy with a mirrored node, and gltfpack's compressed GLB of the box and its
+instanced GLB of three boxes); the .aofield, field EXR, G-buffer and AO image come
 from `aofield bake`, `aofield gbuffer` and `aofield apply` on the smallest of them."""
 import json
 import os
+import shutil
 import struct
 import subprocess
 import sys
@@ -80,6 +82,25 @@ def main():
     out("fuzz_scene", "strip_sparse.gltf", json.dumps(strip, separators=(",", ":")).encode())
 
     server_requests(glb(small), json.dumps(small, separators=(",", ":")).encode())
+
+    # EXT_meshopt_compression with KHR_mesh_quantization, as gltfpack writes it (its fallback
+    # buffer holds no data).
+    if shutil.which("gltfpack"):
+        with tempfile.TemporaryDirectory() as d:
+            gw.write(os.path.join(d, "box.gltf"), small)
+            subprocess.run(["gltfpack", "-i", os.path.join(d, "box.gltf"), "-o", os.path.join(d, "packed.glb"),
+                            "-cc", "-kn", "-ke"], check=True, capture_output=True)
+            with open(os.path.join(d, "packed.glb"), "rb") as f:
+                out("fuzz_scene", "box-meshopt.glb", f.read())
+            # Three crates drawn by one node with EXT_mesh_gpu_instancing (gltfpack -mi).
+            crates = json.loads(json.dumps(small))
+            crates["nodes"] += [{"mesh": 0, "translation": [x, 0, 0]} for x in (-1.5, 1.5)]
+            crates["scenes"][0]["nodes"] += [len(crates["nodes"]) - 2, len(crates["nodes"]) - 1]
+            gw.write(os.path.join(d, "crates.gltf"), crates)
+            subprocess.run(["gltfpack", "-i", os.path.join(d, "crates.gltf"), "-o", os.path.join(d, "crates.glb"),
+                            "-mi", "-ke"], check=True, capture_output=True)
+            with open(os.path.join(d, "crates.glb"), "rb") as f:
+                out("fuzz_scene", "crates-instanced.glb", f.read())
 
     with tempfile.TemporaryDirectory() as d:
         scene = os.path.join(d, "box.gltf")

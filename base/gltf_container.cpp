@@ -1,0 +1,62 @@
+#include "base/gltf_container.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+
+#include "base/error.h"
+
+namespace aof {
+namespace {
+
+uint32_t readLe32(const std::byte* p) {
+  return static_cast<uint32_t>(p[0]) | static_cast<uint32_t>(p[1]) << 8 |
+         static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
+}
+
+constexpr uint32_t kJsonChunk = 0x4E4F534Au, kBinChunk = 0x004E4942u;
+
+}  // namespace
+
+GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where) {
+  const auto* text = reinterpret_cast<const char*>(bytes.data());
+  if (bytes.size() < 4 || std::memcmp(text, "glTF", 4) != 0) return {{text, bytes.size()}, {}};
+  auto bad = [&](const char* why) { throw Error(where + ": malformed GLB: " + why); };
+  if (bytes.size() < 20) bad("truncated header");
+  // The header's length bounds the chunks; a file longer than it is read no further.
+  const size_t length = std::min<size_t>(readLe32(&bytes[8]), bytes.size());
+  if (length < 20) bad("truncated header");
+  const size_t jsonLength = readLe32(&bytes[12]);
+  if (readLe32(&bytes[16]) != kJsonChunk) bad("the first chunk is not JSON");
+  if (jsonLength > length - 20) bad("the JSON chunk runs past the end");
+  GltfChunks chunks{{text + 20, jsonLength}, {}};
+  const size_t next = 20 + (jsonLength + 3) / 4 * 4;
+  if (next <= length && length - next >= 8 && readLe32(&bytes[next + 4]) == kBinChunk) {
+    const size_t binLength = readLe32(&bytes[next]);
+    if (binLength > length - next - 8) bad("the BIN chunk runs past the end");
+    chunks.bin = bytes.subspan(next + 8, binLength);
+    chunks.hasBin = true;
+  }
+  return chunks;
+}
+
+std::string percentDecoded(std::string_view uri) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && hex(uri[i + 1]) >= 0 && hex(uri[i + 2]) >= 0) {
+      out.push_back(static_cast<char>(hex(uri[i + 1]) * 16 + hex(uri[i + 2])));
+      i += 2;
+    } else {
+      out.push_back(uri[i]);
+    }
+  }
+  return out;
+}
+
+}  // namespace aof

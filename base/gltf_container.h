@@ -1,0 +1,24 @@
+// What a glTF file holds before its JSON is read: a GLB's JSON and binary chunks (or a .gltf's
+// text), and the percent-decoding of the URIs that name its external files.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace aof {
+
+struct GltfChunks {
+  std::string_view json;           // the whole file when it is not a GLB
+  std::span<const std::byte> bin;  // a GLB's BIN chunk
+  bool hasBin = false;
+};
+
+// Throws aof::Error naming `where` when a GLB's header or chunks run past its end.
+GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where);
+
+// RFC 3986 percent-decoding, as a URI names a file.
+std::string percentDecoded(std::string_view uri);
+
+}  // namespace aof
