@@ -61,16 +61,20 @@ class Loader {
     if (a.sparse.isSparse) {
       const size_t n = a.sparse.count;
       if (n > count) fail(where + " has more sparse entries than elements");
-      const int isize = tinygltf::GetComponentSizeInBytes(a.sparse.indices.componentType);
-      if (isize <= 0) fail(where + " has a bad sparse index type");
+      const int indexType = a.sparse.indices.componentType;
+      if (indexType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+          indexType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+          indexType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+        fail(where + " has sparse indices that are not unsigned integers");
+      const int isize = tinygltf::GetComponentSizeInBytes(indexType);
       const unsigned char* ib = viewBytes(a.sparse.indices.bufferView, a.sparse.indices.byteOffset,
                                           n, isize, where + " sparse indices");
       const unsigned char* vb = viewBytes(a.sparse.values.bufferView, a.sparse.values.byteOffset, n,
                                           elementSize, where + " sparse values");
       for (size_t k = 0; k < n; ++k) {
-        const double idx = component(ib + k * isize, a.sparse.indices.componentType, false);
-        if (!(idx >= 0 && idx < static_cast<double>(count)))
-          fail(where + " sparse index " + std::to_string(static_cast<long long>(idx)) +
+        const double idx = component(ib + k * isize, indexType, false);  // < 2^32, exact
+        if (!(idx < static_cast<double>(count)))
+          fail(where + " sparse index " + std::to_string(static_cast<uint64_t>(idx)) +
                " is out of range");
         const size_t i = static_cast<size_t>(idx);
         for (int c = 0; c < components; ++c)
