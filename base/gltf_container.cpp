@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "base/error.h"
 
@@ -14,7 +15,7 @@ uint32_t readLe32(const std::byte* p) {
          static_cast<uint32_t>(p[2]) << 16 | static_cast<uint32_t>(p[3]) << 24;
 }
 
-constexpr uint32_t kJsonChunk = 0x4E4F534Au, kBinChunk = 0x004E4942u;
+constexpr uint32_t kGlbMagic = 0x46546C67u, kJsonChunk = 0x4E4F534Au, kBinChunk = 0x004E4942u;
 
 }  // namespace
 
@@ -38,6 +39,31 @@ GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where
     chunks.hasBin = true;
   }
   return chunks;
+}
+
+std::vector<unsigned char> glbFile(std::string json, std::span<const unsigned char> bin,
+                                   const std::string& where) {
+  while (json.size() % 4 != 0) json.push_back(' ');
+  const size_t binLength = (bin.size() + 3) / 4 * 4;
+  const size_t total = 12 + 8 + json.size() + 8 + binLength;
+  if (total > std::numeric_limits<uint32_t>::max())
+    throw Error(where + ": decodes to more than 4 GiB");
+  std::vector<unsigned char> glb;
+  glb.reserve(total);
+  auto le32 = [&](size_t v) {
+    for (int k = 0; k < 4; ++k) glb.push_back(static_cast<unsigned char>(v >> (8 * k)));
+  };
+  le32(kGlbMagic);
+  le32(2);
+  le32(total);
+  le32(json.size());
+  le32(kJsonChunk);
+  glb.insert(glb.end(), json.begin(), json.end());
+  le32(binLength);
+  le32(kBinChunk);
+  glb.insert(glb.end(), bin.begin(), bin.end());
+  glb.resize(total, 0);
+  return glb;
 }
 
 std::string percentDecoded(std::string_view uri) {

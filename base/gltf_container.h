@@ -6,6 +6,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace aof {
 
@@ -17,6 +18,11 @@ struct GltfChunks {
 
 // Throws aof::Error naming `where` when a GLB's header or chunks run past its end.
 GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where);
+
+// A GLB holding `json` and `bin` (each padded to 4 bytes, with spaces and zeros); throws
+// aof::Error naming `where` when it would pass the format's 4 GiB.
+std::vector<unsigned char> glbFile(std::string json, std::span<const unsigned char> bin,
+                                   const std::string& where);
 
 // RFC 3986 percent-decoding, as a URI names a file.
 std::string percentDecoded(std::string_view uri);

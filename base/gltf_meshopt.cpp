@@ -18,17 +18,14 @@ namespace {
 using nlohmann::json;
 
 constexpr const char* kExtension = "EXT_meshopt_compression";
-constexpr uint32_t kGlbMagic = 0x46546C67u, kJsonChunk = 0x4E4F534Au, kBinChunk = 0x004E4942u;
-
-void appendLe32(std::vector<unsigned char>& out, uint32_t v) {
-  for (int k = 0; k < 4; ++k) out.push_back(static_cast<unsigned char>(v >> (8 * k)));
-}
 
 class Decoder {
  public:
   Decoder(std::span<const std::byte> bytes, const std::string& displayName,
           const std::filesystem::path& baseDir, const BufferFileReader& readFile)
       : name_(displayName), baseDir_(baseDir), readFile_(readFile), sourceBytes_(bytes.size()) {
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    context_ = text.find(kExtension) == std::string_view::npos ? "glTF buffers" : kExtension;
     const GltfChunks chunks = gltfChunks(bytes, displayName);
     try {
       doc_ = json::parse(chunks.json);
@@ -76,7 +73,7 @@ class Decoder {
         bin.insert(bin.end(), data.begin(), data.end());
       }
     }
-    while (bin.size() % 4 != 0 || bin.empty()) bin.push_back(0);
+    if (bin.empty()) bin.assign(4, 0);
     out["buffers"] = json::array({json{{"byteLength", bin.size()}}});
     for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
       if (!out.contains(key) || !out[key].is_array()) continue;
@@ -88,29 +85,14 @@ class Decoder {
       else
         out[key] = kept;
     }
-    std::string text = out.dump();
-    while (text.size() % 4 != 0) text.push_back(' ');
-    const size_t total = 12 + 8 + text.size() + 8 + bin.size();
-    if (total > std::numeric_limits<uint32_t>::max()) fail("decodes to more than 4 GiB");
-    std::vector<unsigned char> glb;
-    glb.reserve(total);
-    appendLe32(glb, kGlbMagic);
-    appendLe32(glb, 2);
-    appendLe32(glb, static_cast<uint32_t>(total));
-    appendLe32(glb, static_cast<uint32_t>(text.size()));
-    appendLe32(glb, kJsonChunk);
-    glb.insert(glb.end(), text.begin(), text.end());
-    appendLe32(glb, static_cast<uint32_t>(bin.size()));
-    appendLe32(glb, kBinChunk);
-    glb.insert(glb.end(), bin.begin(), bin.end());
-    return glb;
+    return glbFile(out.dump(), bin, name_ + ": " + context_);
   }
 
  private:
   static constexpr size_t kMaxBin = std::numeric_limits<uint32_t>::max() / 2;  // GLB: 32 bits
 
   [[noreturn]] void fail(const std::string& why) const {
-    throw Error(name_ + ": " + kExtension + ": " + why);
+    throw Error(name_ + ": " + context_ + ": " + why);
   }
 
   static std::optional<size_t> unsignedField(const json& o, const char* key) {
@@ -239,6 +221,7 @@ class Decoder {
   }
 
   std::string name_;
+  const char* context_;  // the extension, in errors, when the file uses it
   std::filesystem::path baseDir_;
   const BufferFileReader& readFile_;
   json doc_;
@@ -259,6 +242,13 @@ std::optional<std::vector<unsigned char>> decodeMeshoptCompression(
   Decoder decoder(bytes, displayName, baseDir, readFile);
   if (!decoder.usesExtension()) return std::nullopt;
   return decoder.decodedGlb();
+}
+
+std::vector<unsigned char> singleBufferGlb(std::span<const std::byte> bytes,
+                                           const std::string& displayName,
+                                           const std::filesystem::path& baseDir,
+                                           const BufferFileReader& readFile) {
+  return Decoder(bytes, displayName, baseDir, readFile).decodedGlb();
 }
 
 }  // namespace aof

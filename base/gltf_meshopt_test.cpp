@@ -285,7 +285,7 @@ TEST(RequiredExtensions, QuantizedPositionsLoadAndUndecodableGeometryIsRefused) 
   ASSERT_EQ(g.triangleCount(), 1u);
   EXPECT_NEAR(g.positions[g.indices[1]].x, 2.0f, 1e-6f);
   EXPECT_NEAR(g.positions[g.indices[2]].y, 2.0f, 1e-6f);
-  for (const char* ext : {"KHR_draco_mesh_compression", "KHR_meshopt_compression"}) {
+  for (const char* ext : {"KHR_meshopt_compression", "EXT_made_up_geometry"}) {
     json refused = d;
     refused["extensionsRequired"].push_back(ext);
     expectRefused(glb(refused, bin), std::string("requires the unsupported extension ") + ext);

@@ -15,6 +15,7 @@
 #include "base/tinygltf_config.h"
 
 #include "base/error.h"
+#include "base/gltf_draco.h"
 #include "base/gltf_meshopt.h"
 #include "base/hash.h"
 
@@ -381,15 +382,33 @@ bool readBufferFile(std::vector<unsigned char>* out, std::string* err, const std
 // Whether the occlusion of a file that requires `ext` is what this loader reads from it:
 // appearance (materials, textures, lights) casts none, and KHR_mesh_quantization's integer
 // positions are read like any accessor (its scales live in the node transforms), and
-// EXT_mesh_gpu_instancing's copies are made below (EXT_meshopt_compression is decoded before
-// tinygltf reads the file).  Geometry this loader cannot decode (KHR_draco_mesh_compression,
-// KHR_meshopt_compression) is refused rather than baked wrong.
+// EXT_mesh_gpu_instancing's copies are made below (EXT_meshopt_compression and
+// KHR_draco_mesh_compression are decoded before tinygltf reads the file).  Geometry this
+// loader cannot decode (KHR_meshopt_compression, not yet ratified) is refused rather than
+// baked wrong.
 bool readsWithout(const std::string& ext) {
   for (const char* prefix : {"KHR_materials_", "KHR_texture_", "EXT_texture_", "MSFT_texture_"})
     if (ext.rfind(prefix, 0) == 0) return true;
   return ext == "KHR_mesh_quantization" || ext == "EXT_mesh_gpu_instancing" ||
          ext == "KHR_lights_punctual" || ext == "KHR_xmp_json_ld" ||
          ext == "EXT_lights_image_based";
+}
+
+// tinygltf cannot read EXT_meshopt_compression's fallback buffers, and is built without
+// Draco: a file that uses either is decoded first, into a plain GLB (nullopt: neither used).
+std::optional<std::vector<unsigned char>> decodedGeometry(std::span<const std::byte> bytes,
+                                                          const std::string& displayName,
+                                                          const std::string& baseDir) {
+  const BufferFileReader read = [](std::vector<unsigned char>* out, std::string* why,
+                                   const std::string& path) {
+    return readBufferFile(out, why, path, nullptr);
+  };
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  if (text.find("KHR_draco_mesh_compression") != std::string_view::npos) {
+    const std::vector<unsigned char> glb = singleBufferGlb(bytes, displayName, baseDir, read);
+    if (auto draco = decodeDracoCompression(glb, displayName)) return draco;
+  }
+  return decodeMeshoptCompression(bytes, displayName, baseDir, read);
 }
 
 }  // namespace
@@ -418,13 +437,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   tinygltf::Model model;
   std::string err, warn;
   const std::string base = baseDir.empty() ? std::string(".") : baseDir.string();
-  // tinygltf cannot read EXT_meshopt_compression's fallback buffers: such a file is decoded
-  // first, into a plain GLB.
-  const std::optional<std::vector<unsigned char>> decoded = decodeMeshoptCompression(
-      bytes, displayName, base,
-      [](std::vector<unsigned char>* out, std::string* why, const std::string& path) {
-        return readBufferFile(out, why, path, nullptr);
-      });
+  const std::optional<std::vector<unsigned char>> decoded =
+      decodedGeometry(bytes, displayName, base);
   const std::span<const std::byte> input =
       decoded ? std::as_bytes(std::span(decoded->data(), decoded->size())) : bytes;
   if (input.size() > std::numeric_limits<unsigned int>::max())

@@ -13,6 +13,19 @@ def gltf_json(path):
     return json.loads(data)
 
 
+def glb_parts(path):
+    """A .glb's JSON document and its binary chunk (b"" when it has none)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    length = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + length])
+    at = 20 + (length + 3) // 4 * 4
+    if at + 8 > len(data):
+        return doc, b""
+    blob_length = struct.unpack_from("<I", data, at)[0]
+    return doc, data[at + 8:at + 8 + blob_length]
+
+
 def mesh_roots(doc):
     """Names of the default scene's root nodes whose subtree holds a mesh (unnamed: nodeN, as
     the loader names them)."""

@@ -65,6 +65,20 @@ def write(path, doc):
         json.dump(doc, f)
 
 
+def glb_bytes(doc, blob):
+    """A GLB of the document and its binary chunk (each padded to 4 bytes)."""
+    js = json.dumps(doc, separators=(",", ":")).encode()
+    js += b" " * (-len(js) % 4)
+    blob = bytes(blob) + b"\0" * (-len(blob) % 4)
+    return (struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(blob)) + struct.pack("<I4s", len(js), b"JSON") +
+            js + struct.pack("<I4s", len(blob), b"BIN\0") + blob)
+
+
+def write_glb(path, doc, blob):
+    with open(path, "wb") as f:
+        f.write(glb_bytes(doc, blob))
+
+
 def sphere_scene(res=(6, 6, 6), padding=1.0):
     pos, idx = uv_sphere(1.0, (0.0, 2.0, 0.0))
     gp, gi = quad()

@@ -9,6 +9,7 @@ import subprocess
 import tempfile
 import unittest
 
+import gltf_reading as gr
 import gltf_writer as gw
 
 AOFIELD = os.environ["AOFIELD"]
@@ -272,6 +273,34 @@ class BakeCli(unittest.TestCase):
             alpha = self.runtime_alpha(out, "Balls")
             self.assertEqual(len(alpha), len(copies), name)
             self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, copies)), tolerance, name)
+
+    @unittest.skipUnless(shutil.which("draco_transcoder"), "needs draco_transcoder (Debian package draco)")
+    def test_draco_compressed_scene_bakes_as_its_source(self):
+        # KHR_draco_mesh_compression as Draco's own transcoder writes it (edgebreaker, the
+        # vertices welded, positions quantised to 11 bits by default and 14 here). It drops
+        # extras, so the field's request is put back. Within 2/255 of the source at both (an
+        # 11-bit step is 1/100 of a unit over the 20-unit ground's span; 1 measured at each).
+        source = self.scene(gw.sphere_scene(res=(8, 8, 8)))
+        r = run("bake", source, "-o", os.path.join(self.dir, "plain"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        plain = self.runtime_alpha(os.path.join(self.dir, "plain"))
+        for bits, tolerance in (("14", 2), ("11", 2)):
+            packed = os.path.join(self.dir, "draco-%s.glb" % bits)
+            p = subprocess.run(["draco_transcoder", "-i", source, "-o", packed, "-qp", bits],
+                               capture_output=True, text=True, timeout=120)
+            self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+            doc, blob = gr.glb_parts(packed)
+            self.assertIn("KHR_draco_mesh_compression", doc["extensionsRequired"])
+            for node in doc["nodes"]:
+                if node.get("name") == "Sphere":
+                    node["extras"] = {"aofield": {"res": [8, 8, 8], "padding": 1.0}}
+            gw.write_glb(packed, doc, blob)
+            out = os.path.join(self.dir, "out-" + bits)
+            r = run("bake", packed, "-o", out, "--quiet")
+            self.assertEqual(r.returncode, 0, bits + ": " + r.stderr)
+            alpha = self.runtime_alpha(out)
+            self.assertEqual(len(alpha), len(plain), bits)
+            self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, plain)), tolerance, bits)
 
     def test_bad_flags(self):
         scene = self.scene(gw.sphere_scene())

@@ -3,7 +3,7 @@
 the project's own tools.  Usage: make_corpus.py AOFIELD_EXECUTABLE
 The glTF seeds come from tests/cli/gltf_writer.py (plus a GLB, a strip, a sparse accessor, a
 camera, a hierarchy with a mirrored node, and gltfpack's compressed GLB of the box and its
-instanced GLB of three boxes); the .aofield, field EXR, G-buffer and AO image come
+instanced GLB of three boxes, and draco_transcoder's GLB of the box); the .aofield, field EXR, G-buffer and AO image come
 from `aofield bake`, `aofield gbuffer` and `aofield apply` on the smallest of them."""
 import json
 import os
@@ -32,13 +32,7 @@ def glb(doc):
     import base64
     doc = json.loads(json.dumps(doc))
     uri = doc["buffers"][0].pop("uri")
-    blob = base64.b64decode(uri.split(",", 1)[1])
-    blob += b"\0" * (-len(blob) % 4)
-    js = json.dumps(doc, separators=(",", ":")).encode()
-    js += b" " * (-len(js) % 4)
-    total = 12 + 8 + len(js) + 8 + len(blob)
-    return (struct.pack("<4sII", b"glTF", 2, total) + struct.pack("<I4s", len(js), b"JSON") + js +
-            struct.pack("<I4s", len(blob), b"BIN\0") + blob)
+    return gw.glb_bytes(doc, base64.b64decode(uri.split(",", 1)[1]))
 
 
 def box(lo, hi):
@@ -101,6 +95,15 @@ def main():
                             "-mi", "-ke"], check=True, capture_output=True)
             with open(os.path.join(d, "crates.glb"), "rb") as f:
                 out("fuzz_scene", "crates-instanced.glb", f.read())
+
+    # KHR_draco_mesh_compression, as Draco's own transcoder writes it.
+    if shutil.which("draco_transcoder"):
+        with tempfile.TemporaryDirectory() as d:
+            gw.write(os.path.join(d, "box.gltf"), small)
+            subprocess.run(["draco_transcoder", "-i", os.path.join(d, "box.gltf"), "-o", os.path.join(d, "draco.glb")],
+                           check=True, capture_output=True)
+            with open(os.path.join(d, "draco.glb"), "rb") as f:
+                out("fuzz_scene", "box-draco.glb", f.read())
 
     with tempfile.TemporaryDirectory() as d:
         scene = os.path.join(d, "box.gltf")
