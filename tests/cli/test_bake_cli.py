@@ -301,6 +301,22 @@ class BakeCli(unittest.TestCase):
             alpha = self.runtime_alpha(out)
             self.assertEqual(len(alpha), len(plain), bits)
             self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, plain)), tolerance, bits)
+        # The same as a .gltf beside its .bin: the same field, byte for byte.
+        packed = os.path.join(self.dir, "draco-14.gltf")
+        p = subprocess.run(["draco_transcoder", "-i", source, "-o", packed, "-qp", "14"],
+                           capture_output=True, text=True, timeout=120)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        with open(packed) as f:
+            doc = json.load(f)
+        self.assertTrue(os.path.exists(os.path.join(self.dir, doc["buffers"][0]["uri"])))
+        for node in doc["nodes"]:
+            if node.get("name") == "Sphere":
+                node["extras"] = {"aofield": {"res": [8, 8, 8], "padding": 1.0}}
+        gw.write(packed, doc)
+        r = run("bake", packed, "-o", os.path.join(self.dir, "out-gltf"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertTrue(filecmp.cmp(os.path.join(self.dir, "out-gltf", "Sphere.aofield"),
+                                    os.path.join(self.dir, "out-14", "Sphere.aofield"), shallow=False))
 
     def test_bad_flags(self):
         scene = self.scene(gw.sphere_scene())
