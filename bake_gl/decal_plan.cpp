@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
 
 #include "base/error.h"
 
@@ -47,11 +48,18 @@ glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& worl
   for (size_t i = 0; i < scene.nodes().size(); ++i) {
     const Node& n = scene.nodes()[i];
     if (!n.inScene || n.mesh < 0 || scene.isInSubtree(static_cast<int>(i), node)) continue;
-    const TriangleMesh mesh = scene.nodeMesh(static_cast<int>(i), n.world);
-    const Box nb = mesh.bounds();
-    if (nb.max.x < b.min.x || nb.min.x > b.max.x || nb.max.z < b.min.z || nb.min.z > b.max.z)
-      continue;
-    ground.append(mesh, glm::dmat4(1.0));
+    const TriangleMesh& mesh = scene.meshes()[n.mesh].geometry;
+    const Box local = mesh.bounds();
+    const glm::dmat4 once(1.0);
+    const std::span<const glm::dmat4> copies =
+        n.instances ? std::span<const glm::dmat4>(*n.instances) : std::span(&once, 1);
+    for (const glm::dmat4& instance : copies) {
+      const glm::dmat4 m = n.world * instance;
+      const Box nb = local.transformed(m);
+      if (nb.max.x < b.min.x || nb.min.x > b.max.x || nb.max.z < b.min.z || nb.min.z > b.max.z)
+        continue;
+      ground.append(mesh, m);
+    }
   }
   // Probe the footprint's centre and eight points towards its corners and sides.
   std::optional<double> level;

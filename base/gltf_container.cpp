@@ -41,6 +41,27 @@ GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where
   return chunks;
 }
 
+size_t jsonNestingDepth(std::string_view json) {
+  size_t depth = 0, deepest = 0;
+  bool inString = false;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (inString) {
+      if (c == '\\')
+        ++i;  // the escaped character
+      else if (c == '"')
+        inString = false;
+    } else if (c == '"') {
+      inString = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 std::vector<unsigned char> glbFile(std::string json, std::span<const unsigned char> bin,
                                    const std::string& where) {
   while (json.size() % 4 != 0) json.push_back(' ');

@@ -19,6 +19,10 @@ struct GltfChunks {
 // Throws aof::Error naming `where` when a GLB's header or chunks run past its end.
 GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where);
 
+// The deepest nesting of arrays and objects in JSON text (strings skipped), found without
+// parsing it: copying or printing a parsed document recurses once per level.
+size_t jsonNestingDepth(std::string_view json);
+
 // A GLB holding `json` and `bin` (each padded to 4 bytes, with spaces and zeros); throws
 // aof::Error naming `where` when it would pass the format's 4 GiB.
 std::vector<unsigned char> glbFile(std::string json, std::span<const unsigned char> bin,

@@ -22,8 +22,8 @@ constexpr const char* kExtension = "KHR_draco_mesh_compression";
 
 class Decoder {
  public:
-  Decoder(std::span<const unsigned char> glb, const std::string& displayName)
-      : name_(displayName), sourceBytes_(glb.size()) {
+  Decoder(std::span<const unsigned char> glb, size_t sourceBytes, const std::string& displayName)
+      : name_(displayName), sourceBytes_(sourceBytes) {
     const GltfChunks chunks = gltfChunks(std::as_bytes(glb), displayName);
     doc_ = json::parse(chunks.json, nullptr, false);
     if (!doc_.is_object()) fail("malformed glTF: its JSON cannot be parsed");
@@ -103,13 +103,15 @@ class Decoder {
     return doc_["accessors"][i];
   }
 
-  // Fails unless `count` more decoded values of `size` bytes fit. Draco packs a mesh into a few
-  // bits per triangle: a primitive that claims far more than any real model decodes to only asks
-  // for memory.
+  // Fails unless `count` more decoded values of `size` bytes fit. Draco packs a regular grid
+  // into well under a byte per triangle (about 720:1 decoded, measured at 11 bits); a
+  // primitive that claims far more only asks for memory. (Draco's own mesh is allocated by its
+  // decoder before this can look.)
   void checkRoom(size_t count, size_t size, const std::string& who) const {
-    const size_t room = std::min(kMaxBin, sourceBin_ + 256 * sourceBytes_ + (size_t{1} << 20));
+    const size_t room = std::min(kMaxBin, sourceBin_ + 1024 * sourceBytes_ + (size_t{1} << 24));
     if (count > room / size || bin_.size() + 16 + count * size > room)
-      fail(who + " decodes to more than 256 times the bytes of the file");
+      fail(who + " decodes to more than 1024 times the bytes of the file and its buffers (this " +
+           "loader's limit)");
   }
 
   // `bytes` appended as a new bufferView; its index.
@@ -140,6 +142,7 @@ class Decoder {
     primitive["extensions"].erase(kExtension);
     if (primitive["extensions"].empty()) primitive.erase("extensions");
     const std::optional<size_t> mode = primitive.contains("mode") ? index(primitive, "mode") : 4;
+    if (!mode) fail(who + ": mode is not a non-negative integer");
     if (mode != 4 && mode != 5 && mode != 6) {
       // Points and lines cast no occlusion: left undecoded, without the indices that have no
       // data.
@@ -216,9 +219,10 @@ class Decoder {
       }
     }
     const size_t newView = appendView(indices.data(), indices.size() * 4, who + " indices");
-    const json from = primitive.contains("indices")
-                          ? accessor(index(primitive, "indices").value_or(SIZE_MAX), who)
-                          : json{{"type", "SCALAR"}};
+    if (primitive.contains("indices") && !index(primitive, "indices"))
+      fail(who + ": indices is not an accessor index");
+    const json from = primitive.contains("indices") ? accessor(*index(primitive, "indices"), who)
+                                                    : json{{"type", "SCALAR"}};
     if (primitive.contains("indices") && index(from, "count") != indices.size())
       fail(who + ": the indices accessor's count differs from the " +
            std::to_string(indices.size()) + " indices in the bitstream");
@@ -238,10 +242,11 @@ class Decoder {
 }  // namespace
 
 std::optional<std::vector<unsigned char>> decodeDracoCompression(std::span<const unsigned char> glb,
+                                                                 size_t sourceBytes,
                                                                  const std::string& displayName) {
   const std::string_view text(reinterpret_cast<const char*>(glb.data()), glb.size());
   if (text.find(kExtension) == std::string_view::npos) return std::nullopt;
-  Decoder decoder(glb, displayName);
+  Decoder decoder(glb, sourceBytes, displayName);
   if (!decoder.usesExtension()) return std::nullopt;
   return decoder.decodedGlb();
 }

@@ -37,6 +37,8 @@ class Decoder {
     hasGlbBin_ = chunks.hasBin;
   }
 
+  size_t sourceBytes() const { return sourceBytes_; }
+
   bool usesExtension() const {
     auto lists = [&](const char* key) {
       if (!doc_.contains(key) || !doc_[key].is_array()) return false;
@@ -57,8 +59,9 @@ class Decoder {
         const json& view = views[i];
         const std::string who = "bufferView " + std::to_string(i);
         if (!view.is_object()) fail(who + " is not an object");
-        const std::vector<unsigned char> data = viewBytes(view, who);
         while (bin.size() % 16 != 0) bin.push_back(0);
+        decodedSoFar_ = bin.size();
+        const std::vector<unsigned char> data = viewBytes(view, who);
         json& v = out["bufferViews"][i];
         v["buffer"] = 0;
         v["byteOffset"] = bin.size();
@@ -66,10 +69,6 @@ class Decoder {
           v["extensions"].erase(kExtension);
           if (v["extensions"].empty()) v.erase("extensions");
         }
-        // The views of a real file hold its data once; views that read the same bytes again
-        // and again only ask for memory.
-        if (bin.size() + data.size() > std::min(kMaxBin, 256 * sourceBytes_ + (size_t{1} << 20)))
-          fail("decodes to more than 256 times the bytes of the file and its buffers");
         bin.insert(bin.end(), data.begin(), data.end());
       }
     }
@@ -90,6 +89,15 @@ class Decoder {
 
  private:
   static constexpr size_t kMaxBin = std::numeric_limits<uint32_t>::max() / 2;  // GLB: 32 bits
+
+  // Fails, before anything is allocated, unless a view of `length` more bytes fits. The views
+  // of a real file hold its data once; views that read the same bytes again and again only
+  // ask for memory.
+  void checkRoom(size_t length) const {
+    const size_t room = std::min(kMaxBin, 256 * sourceBytes_ + (size_t{1} << 20));
+    if (decodedSoFar_ > room || length > room - decodedSoFar_)
+      fail("decodes to more than 256 times the bytes of the file and its buffers");
+  }
 
   [[noreturn]] void fail(const std::string& why) const {
     throw Error(name_ + ": " + context_ + ": " + why);
@@ -163,6 +171,7 @@ class Decoder {
     if (!compressed) {
       const std::span<const unsigned char> src = range(
           required(view, "buffer", who), optional(view, "byteOffset", 0, who), byteLength, who);
+      checkRoom(src.size());
       return {src.begin(), src.end()};
     }
     const json& ext = view["extensions"][kExtension];
@@ -186,6 +195,7 @@ class Decoder {
       fail(who + " decodes to more than 256 times its compressed size");
     const std::span<const unsigned char> src =
         range(required(ext, "buffer", who), optional(ext, "byteOffset", 0, who), length, who);
+    checkRoom(byteLength);
     std::vector<unsigned char> out(byteLength);
     int rc = 0;
     if (mode == "ATTRIBUTES") {
@@ -228,7 +238,8 @@ class Decoder {
   std::span<const unsigned char> glbBin_;
   bool hasGlbBin_ = false;
   std::vector<std::optional<std::vector<unsigned char>>> loaded_;
-  size_t sourceBytes_;  // the file's and every loaded buffer's
+  size_t sourceBytes_;       // the file's and every loaded buffer's
+  size_t decodedSoFar_ = 0;  // the views before the one being decoded
 };
 
 }  // namespace
@@ -244,11 +255,14 @@ std::optional<std::vector<unsigned char>> decodeMeshoptCompression(
   return decoder.decodedGlb();
 }
 
-std::vector<unsigned char> singleBufferGlb(std::span<const std::byte> bytes,
-                                           const std::string& displayName,
-                                           const std::filesystem::path& baseDir,
-                                           const BufferFileReader& readFile) {
-  return Decoder(bytes, displayName, baseDir, readFile).decodedGlb();
+SingleBufferGlb singleBufferGlb(std::span<const std::byte> bytes, const std::string& displayName,
+                                const std::filesystem::path& baseDir,
+                                const BufferFileReader& readFile) {
+  Decoder decoder(bytes, displayName, baseDir, readFile);
+  SingleBufferGlb out;
+  out.glb = decoder.decodedGlb();
+  out.sourceBytes = decoder.sourceBytes();
+  return out;
 }
 
 }  // namespace aof

@@ -29,10 +29,14 @@ std::optional<std::vector<unsigned char>> decodeMeshoptCompression(
     const std::filesystem::path& baseDir, const BufferFileReader& readFile);
 
 // The file rewritten as above whether or not it uses the extension: a GLB whose every
-// bufferView reads buffer 0, its binary chunk (what gltf_draco.h decodes).
-std::vector<unsigned char> singleBufferGlb(std::span<const std::byte> bytes,
-                                           const std::string& displayName,
-                                           const std::filesystem::path& baseDir,
-                                           const BufferFileReader& readFile);
+// bufferView reads buffer 0, its binary chunk (what gltf_draco.h decodes), and the bytes of
+// the file and its buffers.
+struct SingleBufferGlb {
+  std::vector<unsigned char> glb;
+  size_t sourceBytes = 0;
+};
+SingleBufferGlb singleBufferGlb(std::span<const std::byte> bytes, const std::string& displayName,
+                                const std::filesystem::path& baseDir,
+                                const BufferFileReader& readFile);
 
 }  // namespace aof

@@ -15,6 +15,7 @@
 #include "base/tinygltf_config.h"
 
 #include "base/error.h"
+#include "base/gltf_container.h"
 #include "base/gltf_draco.h"
 #include "base/gltf_meshopt.h"
 #include "base/hash.h"
@@ -23,6 +24,13 @@ namespace aof {
 namespace {
 
 using nlohmann::json;
+
+// More elements than this in an accessor without a bufferView (sparse values over zeros) is
+// refused: such an accessor costs the file nothing per element (16 M elements: 512 MiB of
+// VEC4 doubles).
+constexpr size_t kMaxSparseOnlyCount = size_t{1} << 24;
+
+constexpr size_t kMaxJsonDepth = 256;
 
 class Loader {
  public:
@@ -46,10 +54,17 @@ class Loader {
     const size_t count = a.count;
     if (count > (size_t{1} << 31))
       fail(where + " has an implausible count " + std::to_string(count));
-    std::vector<double> out(count * components, 0.0);
+    // An accessor backed by a bufferView holds its bytes in the file (checked before anything
+    // is allocated); one made of sparse values alone costs the file nothing per element.
+    if (a.bufferView < 0 && count > kMaxSparseOnlyCount)
+      fail(where + " has no bufferView and " + std::to_string(count) + " elements, more than " +
+           std::to_string(kMaxSparseOnlyCount));
     const size_t elementSize = static_cast<size_t>(csize) * components;
-    if (a.bufferView >= 0) {
-      const unsigned char* base = viewBytes(a.bufferView, a.byteOffset, count, elementSize, where);
+    const unsigned char* base =
+        a.bufferView >= 0 ? viewBytes(a.bufferView, a.byteOffset, count, elementSize, where)
+                          : nullptr;
+    std::vector<double> out(count * components, 0.0);
+    if (base) {
       const tinygltf::BufferView& v = m_.bufferViews[a.bufferView];
       const size_t stride = v.byteStride ? v.byteStride : elementSize;
       for (size_t i = 0; i < count; ++i)
@@ -86,13 +101,11 @@ class Loader {
     return out;
   }
 
-  // The values per element of an accessor (1 for SCALAR, 3 for VEC3, ...).
-  int accessorComponents(int index, const std::string& role) const {
+  // The element count of an accessor, without reading it.
+  size_t accessorCount(int index, const std::string& role) const {
     if (index < 0 || index >= static_cast<int>(m_.accessors.size()))
       fail(role + " refers to accessor " + std::to_string(index) + ", which does not exist");
-    const int n = tinygltf::GetNumComponentsInType(m_.accessors[index].type);
-    if (n <= 0) fail(role + ": accessor " + std::to_string(index) + " has an unknown type");
-    return n;
+    return m_.accessors[index].count;
   }
 
   std::vector<uint32_t> readIndices(int index, size_t vertexCount, const std::string& role) const {
@@ -125,9 +138,11 @@ class Loader {
     const size_t stride = v.byteStride ? v.byteStride : elementSize;
     if (v.byteStride && v.byteStride < elementSize)
       fail("bufferView " + std::to_string(viewIndex) + " has a stride smaller than its elements");
-    const size_t needed = count == 0 ? 0 : offset + stride * (count - 1) + elementSize;
-    if (needed > v.byteLength || v.byteOffset > data.size() ||
-        v.byteLength > data.size() - v.byteOffset)
+    // offset + stride (count - 1) + elementSize <= byteLength, without overflow.
+    const bool fits =
+        count == 0 || (offset <= v.byteLength && elementSize <= v.byteLength - offset &&
+                       count - 1 <= (v.byteLength - offset - elementSize) / stride);
+    if (!fits || v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset)
       fail(where + " reads past the end of bufferView " + std::to_string(viewIndex) +
            " or its buffer");
     return data.data() + v.byteOffset + offset;
@@ -217,16 +232,18 @@ glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::s
   return m;
 }
 
-constexpr size_t kMaxInstances = size_t{1} << 22;  // 256 MiB of transforms
+constexpr size_t kMaxInstances = size_t{1} << 20;  // in a scene: 128 MiB of transforms
 
 // EXT_mesh_gpu_instancing (KhronosGroup/glTF, extensions/2.0/Vendor/EXT_mesh_gpu_instancing):
 // one transform T * R * S per instance, in the node's space, from accessors of one count
 // (any component type the reader takes, so KHR_mesh_quantization's normalised rotations and
 // integer translations read too); attributes named with a leading underscore are the
-// application's own and only count. Unset when the node does not use the extension.
+// application's own and only count. Unset when the node does not use the extension or has no
+// mesh (the extension instances a mesh). `instancesLeft`, the scene's budget, is charged.
 std::optional<std::vector<glm::dmat4>> instanceTransforms(const tinygltf::Node& n, const Loader& L,
-                                                          const std::string& label) {
-  if (n.extensions.count("EXT_mesh_gpu_instancing") == 0) return std::nullopt;
+                                                          const std::string& label,
+                                                          size_t& instancesLeft) {
+  if (n.mesh < 0 || n.extensions.count("EXT_mesh_gpu_instancing") == 0) return std::nullopt;
   const json extensions = json::parse(n.extensions_json_string, nullptr, false);
   const std::string where = label + " EXT_mesh_gpu_instancing";
   if (!extensions.is_object() || !extensions.contains("EXT_mesh_gpu_instancing") ||
@@ -246,21 +263,23 @@ std::optional<std::vector<glm::dmat4>> instanceTransforms(const tinygltf::Node& 
     int components = name == "TRANSLATION" || name == "SCALE" ? 3 : name == "ROTATION" ? 4 : 0;
     if (components == 0 && name.rfind('_', 0) != 0)
       L.fail(where + " has the unknown attribute " + name);
-    if (components == 0) components = L.accessorComponents(accessor, role);
-    std::vector<double> values = L.readAccessor(accessor, components, role);
-    const size_t n = values.size() / components;
-    if (n > kMaxInstances)
-      L.fail(where + " has more than " + std::to_string(kMaxInstances) + " instances");
+    const size_t n = L.accessorCount(accessor, role);
+    if (n > instancesLeft)
+      L.fail(where + ": the scene has more than " + std::to_string(kMaxInstances) + " instances");
     if (count && *count != n)
       L.fail(where + ": attribute " + name + " has " + std::to_string(n) +
              " instances where another has " + std::to_string(*count));
     count = n;
+    if (components == 0) continue;  // the application's own: read by it, not here
+    std::vector<double> values = L.readAccessor(accessor, components, role);
     for (double v : values)
-      if (!std::isfinite(v) || std::abs(v) > 1e30) L.fail(role + " holds a non-finite value");
+      if (!std::isfinite(v) || std::abs(v) > 1e30)
+        L.fail(role + " holds a non-finite or implausibly large (> 1e30) value");
     if (name == "TRANSLATION") translation = std::move(values);
     if (name == "ROTATION") rotation = std::move(values);
     if (name == "SCALE") scale = std::move(values);
   }
+  instancesLeft -= *count;
   std::vector<glm::dmat4> out(*count, glm::dmat4(1.0));
   for (size_t i = 0; i < *count; ++i) {
     glm::dmat4& m = out[i];
@@ -291,8 +310,8 @@ std::optional<json> extrasEntry(const json& extras, const char* key) {
     json parsed = json::parse(v.get<std::string>(), nullptr, false);
     if (!parsed.is_discarded()) v = parsed;
   }
-  if (v.is_boolean() || v.is_null())
-    return v.get<bool>() ? std::optional<json>(json::object()) : std::nullopt;
+  if (v.is_null()) return std::nullopt;
+  if (v.is_boolean()) return v.get<bool>() ? std::optional<json>(json::object()) : std::nullopt;
   return v;
 }
 
@@ -405,8 +424,9 @@ std::optional<std::vector<unsigned char>> decodedGeometry(std::span<const std::b
   };
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   if (text.find("KHR_draco_mesh_compression") != std::string_view::npos) {
-    const std::vector<unsigned char> glb = singleBufferGlb(bytes, displayName, baseDir, read);
-    if (auto draco = decodeDracoCompression(glb, displayName)) return draco;
+    const SingleBufferGlb single = singleBufferGlb(bytes, displayName, baseDir, read);
+    if (auto draco = decodeDracoCompression(single.glb, single.sourceBytes, displayName))
+      return draco;
   }
   return decodeMeshoptCompression(bytes, displayName, baseDir, read);
 }
@@ -436,6 +456,12 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
                       nullptr);
   tinygltf::Model model;
   std::string err, warn;
+  // tinygltf turns extras into its own values, and the decoders copy and print the document,
+  // each recursing once per level: a file nested deeper than any real one would overflow the
+  // stack.
+  if (jsonNestingDepth(gltfChunks(bytes, displayName).json) > kMaxJsonDepth)
+    throw Error(displayName + ": malformed glTF: its JSON nests deeper than " +
+                std::to_string(kMaxJsonDepth) + " levels");
   const std::string base = baseDir.empty() ? std::string(".") : baseDir.string();
   const std::optional<std::vector<unsigned char>> decoded =
       decodedGeometry(bytes, displayName, base);
@@ -542,6 +568,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   const size_t nodeCount = model.nodes.size();
   scene.nodes_.resize(nodeCount);
   std::map<std::string, int> seen;
+  size_t instancesLeft = kMaxInstances;
   for (size_t i = 0; i < nodeCount; ++i) {
     const tinygltf::Node& gn = model.nodes[i];
     Node& node = scene.nodes_[i];
@@ -554,7 +581,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     if (gn.mesh >= static_cast<int>(model.meshes.size()))
       L.fail(label + " refers to a missing mesh");
     node.mesh = gn.mesh;
-    node.instances = instanceTransforms(gn, L, label);
+    node.instances = instanceTransforms(gn, L, label, instancesLeft);
     if (gn.camera >= static_cast<int>(model.cameras.size()))
       L.fail(label + " refers to a missing camera");
     node.camera = gn.camera;
@@ -635,16 +662,18 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     walk(r, glm::dmat4(1.0));
   }
   // A mesh can be drawn by many nodes and many instances: a small file can ask for more
-  // triangles than any machine holds.
-  size_t triangles = 0;
+  // triangles and vertices than any machine holds. Every node counts, in the default scene or
+  // not (--object may name any).
+  size_t triangles = 0, vertices = 0;
   for (const Node& node : scene.nodes_) {
-    if (!node.inScene || node.mesh < 0) continue;
+    if (node.mesh < 0) continue;
     const size_t copies = node.instances ? node.instances->size() : 1;  // <= kMaxInstances
-    triangles +=
-        std::min(copies * scene.meshes_[node.mesh].geometry.triangleCount(), kMaxTriangles + 1);
-    if (triangles > kMaxTriangles)
+    const TriangleMesh& g = scene.meshes_[node.mesh].geometry;
+    triangles += std::min(copies * g.triangleCount(), kMaxTriangles + 1);
+    vertices += std::min(copies * g.positions.size(), kMaxTriangles + 1);
+    if (triangles > kMaxTriangles || vertices > kMaxTriangles)
       L.fail("the scene draws more than " + std::to_string(kMaxTriangles) +
-             " triangles (its meshes with every node and instance that draws them)");
+             " triangles or vertices (its meshes with every node and instance that draws them)");
   }
 
   // Cameras: perspective ones, named after the first scene node that uses them.
@@ -687,12 +716,6 @@ void Scene::appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transf
   }
   for (const glm::dmat4& instance : *n.instances)
     out.append(meshes_[n.mesh].geometry, transform * instance);
-}
-
-TriangleMesh Scene::nodeMesh(int node, const glm::dmat4& transform) const {
-  TriangleMesh out;
-  appendNodeMesh(out, node, transform);
-  return out;
 }
 
 TriangleMesh Scene::subtreeGeometry(int root) const {

@@ -74,11 +74,10 @@ class Scene {
   const std::vector<CameraDef>& cameras() const { return cameras_; }
 
   int findNode(const std::string& name) const;  // -1 if absent
-  // The most triangles a scene may draw, every node and instance of each mesh counted.
+  // The most triangles, and the most vertices, a scene may draw: every node (in the default
+  // scene or not) and instance of each mesh counted.
   static constexpr size_t kMaxTriangles = size_t{1} << 26;
 
-  // The node's own mesh (every instance of it) under `transform`; empty when it has none.
-  TriangleMesh nodeMesh(int node, const glm::dmat4& transform) const;
   // The geometry of the node's subtree in the node's own space (its own transform left out).
   TriangleMesh subtreeGeometry(int node) const;
   // Every mesh instance of the default scene in world space; `nodeOfTriangle`, when given,

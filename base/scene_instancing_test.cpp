@@ -143,8 +143,10 @@ TEST(GpuInstancing, EveryBrokenRuleIsAClearError) {
                 "unknown attribute SHEAR");
   expectRefused(s.file([](json& d) { Instanced::ext(d)["attributes"]["SCALE"] = -1; }),
                 "attribute SCALE is not an accessor index");
-  expectRefused(s.file([](json& d) { d["accessors"][2]["count"] = 3; }),
-                "reads past the end of bufferView 2");
+  expectRefused(s.file([](json& d) {
+    for (int a : {2, 3, 4}) d["accessors"][a]["count"] = 3;
+  }),
+                "reads past the end of bufferView");
   Instanced zero = s;
   const size_t rotationsAt = zero.doc["bufferViews"][3]["byteOffset"].get<size_t>();
   std::fill_n(zero.bin.begin() + static_cast<std::ptrdiff_t>(rotationsAt), 8, 0);
@@ -153,6 +155,7 @@ TEST(GpuInstancing, EveryBrokenRuleIsAClearError) {
 
 TEST(GpuInstancing, TooManyTrianglesOrInstancesAreRefusedBeforeTheyAreMade) {
   // A 1 MiB file asking for 2^20 copies of 100 triangles: more than Scene::kMaxTriangles.
+  // (The count is checked before any accessor is read.)
   Instanced s;
   const size_t copies = size_t{1} << 20;
   s.doc["accessors"][1]["count"] = 300;
@@ -166,13 +169,21 @@ TEST(GpuInstancing, TooManyTrianglesOrInstancesAreRefusedBeforeTheyAreMade) {
       {{"buffer", 0}, {"byteOffset", s.bin.size()}, {"byteLength", copies}});
   s.bin.resize(s.bin.size() + copies, 0);
   Instanced::ext(s.doc)["attributes"] = {{"_ID", 5}};
-  expectRefused(s.file(), "draws more than 67108864 triangles");
-  // 2^22 + 1 instances.
-  const size_t many = (size_t{1} << 22) + 1;
-  s.doc["accessors"][5]["count"] = many;
-  s.doc["bufferViews"][5]["byteLength"] = many;
-  s.bin.resize(s.bin.size() + many - copies, 0);
-  expectRefused(s.file(), "has more than 4194304 instances");
+  expectRefused(s.file(), "draws more than 67108864 triangles or vertices");
+  // 2^20 + 1 instances, and the budget is the scene's: two nodes of 2^19 + 1 each. A node
+  // without a mesh instances nothing and is not charged.
+  s.doc["accessors"][1]["count"] = 3;
+  s.doc["accessors"][5]["count"] = copies + 1;
+  s.doc["bufferViews"][5]["byteLength"] = copies + 1;
+  s.bin.resize(s.bin.size() + 1, 0);
+  expectRefused(s.file(), "the scene has more than 1048576 instances");
+  s.doc["accessors"][5]["count"] = copies / 2 + 1;
+  s.doc["nodes"][0]["children"] = {1, 2};
+  s.doc["nodes"].push_back(s.doc["nodes"][1]);
+  s.doc["nodes"][2]["name"] = "MoreProps";
+  expectRefused(s.file(), "the scene has more than 1048576 instances");
+  s.doc["nodes"][2].erase("mesh");
+  EXPECT_EQ(load(s.file()).worldGeometry().triangleCount(), copies / 2 + 1);
 }
 
 }  // namespace

@@ -66,5 +66,62 @@ TEST(Scene, RejectsBadExtras) {
   EXPECT_THROW(fromJson(triangleGltf(R"(,"extras":{"aofield":{"res":[8,4,"x"]}})")), Error);
 }
 
+TEST(Scene, NullExtrasEntryAsksForNothing) {
+  const Scene s = fromJson(triangleGltf(R"(,"extras":{"aofield":null,"aodecal":false})"));
+  EXPECT_FALSE(s.nodes()[1].field);
+  EXPECT_FALSE(s.nodes()[1].decal);
+}
+
+// Found in review: an accessor offset near 2^64 wrapped the bounds sum (an out-of-bounds read
+// under ASan), and a sparse-only accessor's count was allocated before any check (48 GiB).
+TEST(Scene, AccessorBoundsCannotWrapOrAskForUnbackedMemory) {
+  std::string wrapped = triangleGltf("");
+  const std::string first = R"("accessors":[{"bufferView":0,)";
+  ASSERT_NE(wrapped.find(first), std::string::npos);
+  wrapped.replace(wrapped.find(first), first.size(),
+                  R"("accessors":[{"bufferView":0,"byteOffset":18446744073709551581,)");
+  try {
+    fromJson(wrapped);
+    ADD_FAILURE() << "loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("reads past the end"), std::string::npos) << e.what();
+  }
+  std::string sparse = triangleGltf("");
+  const std::string positions =
+      R"({"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]})";
+  ASSERT_NE(sparse.find(positions), std::string::npos);
+  sparse.replace(sparse.find(positions), positions.size(),
+                 R"({"componentType":5126,"count":16777217,"type":"VEC3","sparse":{"count":1,)"
+                 R"("indices":{"bufferView":1,"componentType":5123},"values":{"bufferView":0}}})");
+  try {
+    fromJson(sparse);
+    ADD_FAILURE() << "loaded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("has no bufferView and 16777217 elements"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Found in review: copying or printing a parsed document recurses once per level, and the
+// decoders of compressed files do both: 100,000 levels overflowed the stack.
+TEST(Scene, JsonNestedDeeperThanAnyRealFileIsRefused) {
+  for (const char* extension : {"EXT_meshopt_compression", "KHR_draco_mesh_compression", ""}) {
+    std::string deep = std::string(R"({"asset":{"version":"2.0"},"extensionsUsed":[")") +
+                       extension + R"("],"extras":)";
+    deep += std::string(100000, '[') + std::string(100000, ']') + "}";
+    try {
+      fromJson(deep);
+      ADD_FAILURE() << "loaded";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("nests deeper than 256 levels"), std::string::npos)
+          << e.what();
+    }
+  }
+  // Brackets inside strings do not count.
+  std::string quoted = triangleGltf(R"(,"extras":{"note":")" + std::string(1000, '[') + R"("})");
+  EXPECT_NO_THROW(fromJson(quoted));
+}
+
 }  // namespace
 }  // namespace aof
