@@ -41,6 +41,27 @@ GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where
   return chunks;
 }
 
+bool listsExtension(const nlohmann::json& doc, std::string_view extension) {
+  for (const char* key : {"extensionsUsed", "extensionsRequired"})
+    if (doc.contains(key) && doc[key].is_array())
+      for (const nlohmann::json& e : doc[key])
+        if (e.is_string() && e.get<std::string_view>() == extension) return true;
+  return false;
+}
+
+void unlistExtension(nlohmann::json& doc, std::string_view extension) {
+  for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
+    if (!doc.contains(key) || !doc[key].is_array()) continue;
+    nlohmann::json kept = nlohmann::json::array();
+    for (const nlohmann::json& e : doc[key])
+      if (!(e.is_string() && e.get<std::string_view>() == extension)) kept.push_back(e);
+    if (kept.empty())
+      doc.erase(key);
+    else
+      doc[key] = kept;
+  }
+}
+
 size_t jsonNestingDepth(std::string_view json) {
   size_t depth = 0, deepest = 0;
   bool inString = false;

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace aof {
 
 struct GltfChunks {
@@ -18,6 +20,12 @@ struct GltfChunks {
 
 // Throws aof::Error naming `where` when a GLB's header or chunks run past its end.
 GltfChunks gltfChunks(std::span<const std::byte> bytes, const std::string& where);
+
+// Whether the document names `extension` in extensionsUsed or extensionsRequired.
+bool listsExtension(const nlohmann::json& doc, std::string_view extension);
+// Removes `extension` from both lists (and a list it leaves empty): what a decoder does once
+// the file no longer needs it.
+void unlistExtension(nlohmann::json& doc, std::string_view extension);
 
 // The deepest nesting of arrays and objects in JSON text (strings skipped), found without
 // parsing it: copying or printing a parsed document recurses once per level.

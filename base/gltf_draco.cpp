@@ -32,13 +32,7 @@ class Decoder {
     sourceBin_ = bin_.size();
   }
 
-  bool usesExtension() const {
-    for (const char* key : {"extensionsUsed", "extensionsRequired"})
-      if (doc_.contains(key) && doc_[key].is_array())
-        for (const json& e : doc_[key])
-          if (e.is_string() && e.get<std::string>() == kExtension) return true;
-    return false;
-  }
+  bool usesExtension() const { return listsExtension(doc_, kExtension); }
 
   std::vector<unsigned char> decodedGlb() {
     try {
@@ -65,16 +59,7 @@ class Decoder {
         }
       }
     }
-    for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
-      if (!doc_.contains(key) || !doc_[key].is_array()) continue;
-      json kept = json::array();
-      for (const json& e : doc_[key])
-        if (!(e.is_string() && e.get<std::string>() == kExtension)) kept.push_back(e);
-      if (kept.empty())
-        doc_.erase(key);
-      else
-        doc_[key] = kept;
-    }
+    unlistExtension(doc_, kExtension);
     if (bin_.empty()) bin_.assign(4, 0);
     doc_["buffers"] = json::array({json{{"byteLength", bin_.size()}}});
     return glbFile(doc_.dump(), bin_, name_ + ": " + kExtension);

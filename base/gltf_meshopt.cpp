@@ -39,15 +39,7 @@ class Decoder {
 
   size_t sourceBytes() const { return sourceBytes_; }
 
-  bool usesExtension() const {
-    auto lists = [&](const char* key) {
-      if (!doc_.contains(key) || !doc_[key].is_array()) return false;
-      for (const json& e : doc_[key])
-        if (e.is_string() && e.get<std::string>() == kExtension) return true;
-      return false;
-    };
-    return lists("extensionsUsed") || lists("extensionsRequired");
-  }
+  bool usesExtension() const { return listsExtension(doc_, kExtension); }
 
   std::vector<unsigned char> decodedGlb() {
     json out = doc_;
@@ -74,16 +66,7 @@ class Decoder {
     }
     if (bin.empty()) bin.assign(4, 0);
     out["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-    for (const char* key : {"extensionsUsed", "extensionsRequired"}) {
-      if (!out.contains(key) || !out[key].is_array()) continue;
-      json kept = json::array();
-      for (const json& e : out[key])
-        if (!(e.is_string() && e.get<std::string>() == kExtension)) kept.push_back(e);
-      if (kept.empty())
-        out.erase(key);
-      else
-        out[key] = kept;
-    }
+    unlistExtension(out, kExtension);
     return glbFile(out.dump(), bin, name_ + ": " + context_);
   }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "base/error.h"
+#include "base/test_gltf.h"
 
 namespace aof {
 namespace {
@@ -80,12 +81,7 @@ TEST(Scene, AccessorBoundsCannotWrapOrAskForUnbackedMemory) {
   ASSERT_NE(wrapped.find(first), std::string::npos);
   wrapped.replace(wrapped.find(first), first.size(),
                   R"("accessors":[{"bufferView":0,"byteOffset":18446744073709551581,)");
-  try {
-    fromJson(wrapped);
-    ADD_FAILURE() << "loaded";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("reads past the end"), std::string::npos) << e.what();
-  }
+  test_gltf::expectRefused(wrapped, "reads past the end");
   std::string sparse = triangleGltf("");
   const std::string positions =
       R"({"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]})";
@@ -93,14 +89,7 @@ TEST(Scene, AccessorBoundsCannotWrapOrAskForUnbackedMemory) {
   sparse.replace(sparse.find(positions), positions.size(),
                  R"({"componentType":5126,"count":16777217,"type":"VEC3","sparse":{"count":1,)"
                  R"("indices":{"bufferView":1,"componentType":5123},"values":{"bufferView":0}}})");
-  try {
-    fromJson(sparse);
-    ADD_FAILURE() << "loaded";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("has no bufferView and 16777217 elements"),
-              std::string::npos)
-        << e.what();
-  }
+  test_gltf::expectRefused(sparse, "has no bufferView and 16777217 elements");
 }
 
 // Found in review: copying or printing a parsed document recurses once per level, and the
@@ -110,13 +99,7 @@ TEST(Scene, JsonNestedDeeperThanAnyRealFileIsRefused) {
     std::string deep = std::string(R"({"asset":{"version":"2.0"},"extensionsUsed":[")") +
                        extension + R"("],"extras":)";
     deep += std::string(100000, '[') + std::string(100000, ']') + "}";
-    try {
-      fromJson(deep);
-      ADD_FAILURE() << "loaded";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("nests deeper than 256 levels"), std::string::npos)
-          << e.what();
-    }
+    test_gltf::expectRefused(deep, "nests deeper than 256 levels");
   }
   // Brackets inside strings do not count.
   std::string quoted = triangleGltf(R"(,"extras":{"note":")" + std::string(1000, '[') + R"("})");

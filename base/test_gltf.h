@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -53,7 +54,8 @@ inline void align4(std::vector<unsigned char>& v) {
   while (v.size() % 4) v.push_back(0);
 }
 
-// Loading `bytes` fails with an aof::Error whose message holds `needle`.
+// Loading `bytes` (a GLB or a .gltf's text) fails with an aof::Error whose message holds
+// `needle`.
 inline void expectRefused(const std::vector<unsigned char>& bytes, const std::string& needle) {
   try {
     load(bytes);
@@ -61,6 +63,10 @@ inline void expectRefused(const std::vector<unsigned char>& bytes, const std::st
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
   }
+}
+
+inline void expectRefused(std::string_view gltfText, const std::string& needle) {
+  expectRefused(std::vector<unsigned char>(gltfText.begin(), gltfText.end()), needle);
 }
 
 }  // namespace aof::test_gltf

@@ -158,6 +158,16 @@ class BakeCli(unittest.TestCase):
         self.refuse(scene, "--cube", "2", expect="--cube")
         self.refuse(scene, "--cube", "5000", expect="--cube")
 
+    def baked_alpha(self, scene, out_name, node="Sphere"):
+        """Bakes `scene` into self.dir/out_name; the runtime field's A bytes of `node`."""
+        r = run("bake", scene, "-o", os.path.join(self.dir, out_name), "--quiet")
+        self.assertEqual(r.returncode, 0, out_name + ": " + r.stderr)
+        return self.runtime_alpha(os.path.join(self.dir, out_name), node)
+
+    def assertAlphaWithin(self, alpha, reference, tolerance, label):
+        self.assertEqual(len(alpha), len(reference), label)
+        self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, reference)), tolerance, label)
+
     def runtime_alpha(self, out, name="Sphere"):
         with open(os.path.join(out, name + ".aofield"), "rb") as f:
             data = f.read()
@@ -196,9 +206,7 @@ class BakeCli(unittest.TestCase):
         # another order), and within 2/255 quantised (14-bit positions move the surface by up
         # to half a step of the quantisation grid; 0 and 1 measured).
         scene = self.scene(gw.sphere_scene(res=(8, 8, 8)))
-        r = run("bake", scene, "-o", os.path.join(self.dir, "plain"), "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        plain = self.runtime_alpha(os.path.join(self.dir, "plain"))
+        plain = self.baked_alpha(scene, "plain")
         for name, flags, tolerance in (("lossless.glb", ["-cc", "-noq"], 1),
                                        ("quantised.glb", ["-cc"], 2),
                                        ("quantised.gltf", ["-c"], 2)):
@@ -221,13 +229,7 @@ class BakeCli(unittest.TestCase):
                 gw.write(embedded, doc)
                 variants.append(("embedded.gltf", embedded))
             for label, path in variants:
-                out = os.path.join(self.dir, "out-" + label)
-                r = run("bake", path, "-o", out, "--quiet")
-                self.assertEqual(r.returncode, 0, label + ": " + r.stderr)
-                alpha = self.runtime_alpha(out)
-                self.assertEqual(len(alpha), len(plain), label)
-                self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, plain)), tolerance,
-                                     label)
+                self.assertAlphaWithin(self.baked_alpha(path, "out-" + label), plain, tolerance, label)
 
     @unittest.skipUnless(shutil.which("gltfpack"), "needs gltfpack (Debian package gltfpack)")
     def test_gpu_instanced_meshes_bake_as_their_copies(self):
@@ -247,9 +249,7 @@ class BakeCli(unittest.TestCase):
                          "children": [2, 3, 4, 5]}, doc["nodes"][1]] + balls
         doc["scenes"] = [{"nodes": [0, 1]}]
         source = self.scene(doc)
-        r = run("bake", source, "-o", os.path.join(self.dir, "copies"), "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        copies = self.runtime_alpha(os.path.join(self.dir, "copies"), "Balls")
+        copies = self.baked_alpha(source, "copies", "Balls")
         for name, flags, tolerance in (("instanced.gltf", ["-noq"], 1),
                                        ("instanced-packed.gltf", ["-c"], 2)):
             packed = os.path.join(self.dir, name)
@@ -267,12 +267,7 @@ class BakeCli(unittest.TestCase):
             roots = d["scenes"][0]["nodes"]
             d["scenes"][0]["nodes"] = [n for n in roots if n not in instanced] + [len(d["nodes"]) - 1]
             gw.write(packed, d)
-            out = os.path.join(self.dir, "out-" + name)
-            r = run("bake", packed, "-o", out, "--quiet")
-            self.assertEqual(r.returncode, 0, name + ": " + r.stderr)
-            alpha = self.runtime_alpha(out, "Balls")
-            self.assertEqual(len(alpha), len(copies), name)
-            self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, copies)), tolerance, name)
+            self.assertAlphaWithin(self.baked_alpha(packed, "out-" + name, "Balls"), copies, tolerance, name)
 
     @unittest.skipUnless(shutil.which("draco_transcoder"), "needs draco_transcoder (Debian package draco)")
     def test_draco_compressed_scene_bakes_as_its_source(self):
@@ -281,40 +276,30 @@ class BakeCli(unittest.TestCase):
         # extras, so the field's request is put back. Within 2/255 of the source at both (an
         # 11-bit step is 1/100 of a unit over the 20-unit ground's span; 1 measured at each).
         source = self.scene(gw.sphere_scene(res=(8, 8, 8)))
-        r = run("bake", source, "-o", os.path.join(self.dir, "plain"), "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        plain = self.runtime_alpha(os.path.join(self.dir, "plain"))
-        for bits, tolerance in (("14", 2), ("11", 2)):
-            packed = os.path.join(self.dir, "draco-%s.glb" % bits)
+        plain = self.baked_alpha(source, "plain")
+
+        def transcoded(name, bits):
+            packed = os.path.join(self.dir, name)
             p = subprocess.run(["draco_transcoder", "-i", source, "-o", packed, "-qp", bits],
                                capture_output=True, text=True, timeout=120)
             self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
-            doc, blob = gr.glb_parts(packed)
+            doc, blob = gr.glb_parts(packed) if name.endswith(".glb") else (gr.gltf_json(packed), None)
             self.assertIn("KHR_draco_mesh_compression", doc["extensionsRequired"])
             for node in doc["nodes"]:
                 if node.get("name") == "Sphere":
                     node["extras"] = {"aofield": {"res": [8, 8, 8], "padding": 1.0}}
-            gw.write_glb(packed, doc, blob)
-            out = os.path.join(self.dir, "out-" + bits)
-            r = run("bake", packed, "-o", out, "--quiet")
-            self.assertEqual(r.returncode, 0, bits + ": " + r.stderr)
-            alpha = self.runtime_alpha(out)
-            self.assertEqual(len(alpha), len(plain), bits)
-            self.assertLessEqual(max(abs(a - b) for a, b in zip(alpha, plain)), tolerance, bits)
+            if blob is None:
+                self.assertTrue(os.path.exists(os.path.join(self.dir, doc["buffers"][0]["uri"])))
+                gw.write(packed, doc)
+            else:
+                gw.write_glb(packed, doc, blob)
+            return packed
+
+        for bits, tolerance in (("14", 2), ("11", 2)):
+            alpha = self.baked_alpha(transcoded("draco-%s.glb" % bits, bits), "out-" + bits)
+            self.assertAlphaWithin(alpha, plain, tolerance, bits)
         # The same as a .gltf beside its .bin: the same field, byte for byte.
-        packed = os.path.join(self.dir, "draco-14.gltf")
-        p = subprocess.run(["draco_transcoder", "-i", source, "-o", packed, "-qp", "14"],
-                           capture_output=True, text=True, timeout=120)
-        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
-        with open(packed) as f:
-            doc = json.load(f)
-        self.assertTrue(os.path.exists(os.path.join(self.dir, doc["buffers"][0]["uri"])))
-        for node in doc["nodes"]:
-            if node.get("name") == "Sphere":
-                node["extras"] = {"aofield": {"res": [8, 8, 8], "padding": 1.0}}
-        gw.write(packed, doc)
-        r = run("bake", packed, "-o", os.path.join(self.dir, "out-gltf"), "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
+        self.baked_alpha(transcoded("draco-14.gltf", "14"), "out-gltf")
         self.assertTrue(filecmp.cmp(os.path.join(self.dir, "out-gltf", "Sphere.aofield"),
                                     os.path.join(self.dir, "out-14", "Sphere.aofield"), shallow=False))
 
