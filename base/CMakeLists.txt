@@ -14,7 +14,7 @@ target_link_libraries(aofield_base PUBLIC glm::glm nlohmann_json::nlohmann_json 
                       PRIVATE OpenSSL::Crypto draco::draco meshoptimizer::meshoptimizer PkgConfig::STB squish::squish Threads::Threads)
 
 add_executable(base_tests decal_test.cpp field_test.cpp gltf_draco_test.cpp gltf_meshopt_test.cpp occlusion_test.cpp
-               scene_instancing_test.cpp scene_test.cpp)
+               scene_instancing_test.cpp scene_posing_test.cpp scene_test.cpp)
 target_link_libraries(base_tests PRIVATE aofield_base draco::draco meshoptimizer::meshoptimizer GTest::gtest_main)
 target_compile_definitions(base_tests PRIVATE AOFIELD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(base_tests DISCOVERY_TIMEOUT 60)

@@ -6,6 +6,8 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numeric>
+#include <optional>
 #include <set>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -431,6 +433,163 @@ std::optional<std::vector<unsigned char>> decodedGeometry(std::span<const std::b
   return decodeMeshoptCompression(bytes, displayName, baseDir, read);
 }
 
+// A primitive's morph targets: per target, each of its `n` vertices' POSITION displacement
+// (all zero for a target without POSITION).
+std::vector<std::vector<glm::vec3>> readMorphTargets(const tinygltf::Primitive& p, size_t n,
+                                                     const Loader& L, const std::string& role) {
+  std::vector<std::vector<glm::vec3>> targets(p.targets.size());
+  for (size_t t = 0; t < p.targets.size(); ++t) {
+    const auto pos = p.targets[t].find("POSITION");
+    if (pos == p.targets[t].end()) continue;
+    const std::string who = role + " morph target " + std::to_string(t) + " POSITION";
+    if (L.accessorCount(pos->second, who) != n)
+      L.fail(who + " has " + std::to_string(L.accessorCount(pos->second, who)) +
+             " elements, not one per vertex (" + std::to_string(n) + ")");
+    const std::vector<double> d = L.readAccessor(pos->second, 3, who);
+    targets[t].resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const glm::dvec3 v(d[3 * i], d[3 * i + 1], d[3 * i + 2]);
+      if (!std::isfinite(v.x + v.y + v.z) || glm::length(v) > 1e30)
+        L.fail(who + " holds a non-finite or implausibly large value at vertex " +
+               std::to_string(i));
+      targets[t][i] = glm::vec3(v);
+    }
+  }
+  return targets;
+}
+
+// A primitive's skin influences (JOINTS_n with WEIGHTS_n, n = 0, 1, ...): per vertex, those of
+// weight > 0; empty when it has none.
+std::vector<std::vector<SkinInfluence>> readSkinInfluences(const tinygltf::Primitive& p, size_t n,
+                                                           const Loader& L,
+                                                           const std::string& role) {
+  constexpr int kMaxSets = 8;
+  std::vector<std::vector<SkinInfluence>> out;
+  for (int set = 0;; ++set) {
+    const std::string js = "JOINTS_" + std::to_string(set), ws = "WEIGHTS_" + std::to_string(set);
+    const auto j = p.attributes.find(js), w = p.attributes.find(ws);
+    if (j == p.attributes.end() && w == p.attributes.end()) break;
+    if (j == p.attributes.end() || w == p.attributes.end())
+      L.fail(role + " has " +
+             (j == p.attributes.end() ? ws + " without " + js : js + " without " + ws));
+    if (set == kMaxSets)
+      L.fail(role + " has more than " + std::to_string(kMaxSets) + " sets of JOINTS_n");
+    for (const auto& [name, index] : {*j, *w})
+      if (L.accessorCount(index, role + " " + name) != n)
+        L.fail(role + " " + name + " has " +
+               std::to_string(L.accessorCount(index, role + " " + name)) +
+               " elements, not one per vertex (" + std::to_string(n) + ")");
+    const std::vector<double> joints = L.readAccessor(j->second, 4, role + " " + js);
+    const std::vector<double> weights = L.readAccessor(w->second, 4, role + " " + ws);
+    out.resize(n);
+    for (size_t i = 0; i < 4 * n; ++i) {
+      if (!(weights[i] >= 0.0) || !std::isfinite(weights[i]))
+        L.fail(role + " " + ws + " holds a negative or non-finite weight at vertex " +
+               std::to_string(i / 4));
+      if (!(joints[i] >= 0.0 && joints[i] < 4294967296.0 && joints[i] == std::floor(joints[i])))
+        L.fail(role + " " + js + " holds a joint that is not an unsigned integer at vertex " +
+               std::to_string(i / 4));
+      if (weights[i] > 0.0)
+        out[i / 4].push_back({static_cast<uint32_t>(joints[i]), static_cast<float>(weights[i])});
+    }
+  }
+  return out;
+}
+
+// Appends a primitive's morph and skin data to its mesh for the vertices it adds, each taken
+// from the primitive's vertex `source[k]`.
+void appendPosingData(Mesh& mesh, const std::vector<uint32_t>& source,
+                      const std::vector<std::vector<glm::vec3>>& targets,
+                      const std::vector<std::vector<SkinInfluence>>& skin) {
+  const size_t before = mesh.geometry.positions.size(), after = before + source.size();
+  if (mesh.targets.size() < targets.size()) mesh.targets.resize(targets.size());
+  for (size_t t = 0; t < mesh.targets.size(); ++t) {
+    std::vector<glm::vec3>& d = mesh.targets[t];
+    d.resize(after, glm::vec3(0.0f));
+    if (t < targets.size() && !targets[t].empty())
+      for (size_t k = 0; k < source.size(); ++k) d[before + k] = targets[t][source[k]];
+  }
+  if (skin.empty() && mesh.influenceStart.empty()) return;
+  if (mesh.influenceStart.empty()) mesh.influenceStart.assign(before + 1, 0u);
+  for (size_t k = 0; k < source.size(); ++k) {
+    if (!skin.empty())
+      for (const SkinInfluence& i : skin[source[k]]) mesh.influences.push_back(i);
+    mesh.influenceStart.push_back(static_cast<uint32_t>(mesh.influences.size()));
+  }
+}
+
+// The transform of a node's space to the root of its tree (the product of the locals above
+// it), for any node, in a scene or not.
+glm::dmat4 treeTransform(const std::vector<Node>& nodes, int node) {
+  glm::dmat4 m(1.0);
+  size_t steps = 0;
+  for (int i = node; i >= 0; i = nodes[i].parent) {
+    if (++steps > nodes.size()) throw Error("the node graph has a cycle");
+    m = nodes[i].local * m;
+  }
+  return m;
+}
+
+// The node's mesh as it poses it, in the node's space: morph targets by the node's weights
+// (or the mesh's), then the skin, whose joints replace the node's own transform (glTF 2.0
+// 3.7.3.3: vertex = sum of weight * joint transform * inverse bind matrix * position, in
+// world space), brought back into the node's space so that it is placed like any mesh.
+// Weights are divided by their sum; a vertex without weight keeps the node's transform.
+// nullopt when the node poses nothing.
+std::optional<TriangleMesh> posedMesh(const Mesh& mesh, const tinygltf::Node& gn,
+                                      const std::vector<Node>& nodes, int node,
+                                      const std::vector<glm::dmat4>* jointTransforms,
+                                      const Loader& L, const std::string& label) {
+  const std::vector<double>& weights = gn.weights.empty() ? mesh.weights : gn.weights;
+  bool morphs = false;
+  for (size_t t = 0; t < mesh.targets.size() && t < weights.size(); ++t)
+    morphs = morphs || weights[t] != 0.0;
+  const bool skinned = jointTransforms && !mesh.influenceStart.empty();
+  if (!morphs && !skinned) return std::nullopt;
+  TriangleMesh g = mesh.geometry;
+  std::vector<glm::dvec3> p(g.positions.begin(), g.positions.end());
+  if (morphs)
+    for (size_t t = 0; t < mesh.targets.size() && t < weights.size(); ++t)
+      if (weights[t] != 0.0)
+        for (size_t v = 0; v < p.size(); ++v) p[v] += weights[t] * glm::dvec3(mesh.targets[t][v]);
+  if (skinned) {
+    const glm::dmat4 nodeToWorld = treeTransform(nodes, node);
+    const glm::dmat4 worldToNode = glm::inverse(nodeToWorld);
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(worldToNode[c][r]) || glm::determinant(nodeToWorld) == 0.0)
+          L.fail(label + " is skinned but its own transform is singular, so its mesh has no " +
+                 "place in its space");
+    for (size_t v = 0; v < p.size(); ++v) {
+      glm::dmat4 m(0.0);
+      double sum = 0.0;
+      for (uint32_t k = mesh.influenceStart[v]; k < mesh.influenceStart[v + 1]; ++k) {
+        const SkinInfluence& i = mesh.influences[k];
+        if (i.joint >= jointTransforms->size())
+          L.fail(label + ": its mesh names joint " + std::to_string(i.joint) +
+                 ", but its skin has " + std::to_string(jointTransforms->size()));
+        m += static_cast<double>(i.weight) * (*jointTransforms)[i.joint];
+        sum += i.weight;
+      }
+      m = sum > 0.0 ? worldToNode * (m / sum) : glm::dmat4(1.0);
+      p[v] = glm::dvec3(m * glm::dvec4(p[v], 1.0));
+      if (v < g.normals.size()) {
+        const glm::dvec3 n = glm::transpose(glm::inverse(glm::dmat3(m))) * glm::dvec3(g.normals[v]);
+        const double length = glm::length(n);
+        g.normals[v] =
+            std::isfinite(length) && length > 0.0 ? glm::vec3(n / length) : glm::vec3(0.0f);
+      }
+    }
+  }
+  for (size_t v = 0; v < p.size(); ++v) {
+    if (!std::isfinite(p[v].x + p[v].y + p[v].z) || glm::length(p[v]) > 1e30)
+      L.fail(label + ": its posed mesh (skin or morph targets) has a non-finite or implausibly " +
+             "large position at vertex " + std::to_string(v));
+    g.positions[v] = glm::vec3(p[v]);
+  }
+  return g;
+}
+
 }  // namespace
 
 Scene Scene::load(const std::filesystem::path& path) {
@@ -536,6 +695,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           }
         }
       }
+      const std::vector<std::vector<glm::vec3>> targets = readMorphTargets(p, n, L, role);
+      const std::vector<std::vector<SkinInfluence>> skin = readSkinInfluences(p, n, L, role);
       std::vector<uint32_t> order;
       if (p.indices >= 0) {
         order = L.readIndices(p.indices, n, role + " indices");
@@ -558,9 +719,19 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           }
         }
       }
-      if (part.normals.empty()) part = withFlatNormals(part);  // glTF: absent normals are flat
+      // Per vertex of the part as merged, the accessor's vertex it came from.
+      std::vector<uint32_t> source(part.positions.size());
+      std::iota(source.begin(), source.end(), 0u);
+      if (part.normals.empty()) {  // glTF: absent normals are flat
+        source = part.indices;
+        part = withFlatNormals(part);
+      }
+      appendPosingData(mesh, source, targets, skin);
       mesh.geometry.append(part, glm::dmat4(1.0));
     }
+    mesh.weights = gm.weights;
+    for (double w : mesh.weights)
+      if (!std::isfinite(w)) L.fail("mesh '" + mesh.name + "' has a non-finite morph weight");
     scene.meshes_.push_back(std::move(mesh));
   }
 
@@ -674,6 +845,51 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     if (triangles > kMaxTriangles || vertices > kMaxTriangles)
       L.fail("the scene draws more than " + std::to_string(kMaxTriangles) +
              " triangles or vertices (its meshes with every node and instance that draws them)");
+  }
+
+  // Skins, then every node that poses its mesh gets a posed copy of its own (counted above
+  // like the mesh it copies).
+  std::vector<std::vector<glm::dmat4>> jointTransforms(model.skins.size());
+  for (size_t si = 0; si < model.skins.size(); ++si) {
+    const tinygltf::Skin& skin = model.skins[si];
+    const std::string label = "skin " + std::to_string(si);
+    std::vector<double> ibm;
+    if (skin.inverseBindMatrices >= 0) {
+      if (L.accessorCount(skin.inverseBindMatrices, label + " inverseBindMatrices") <
+          skin.joints.size())
+        L.fail(label + " has fewer inverseBindMatrices than joints");
+      ibm = L.readAccessor(skin.inverseBindMatrices, 16, label + " inverseBindMatrices");
+    }
+    for (size_t j = 0; j < skin.joints.size(); ++j) {
+      const int joint = skin.joints[j];
+      if (joint < 0 || joint >= static_cast<int>(nodeCount))
+        L.fail(label + " has a missing joint node " + std::to_string(joint));
+      glm::dmat4 inverseBind(1.0);
+      if (!ibm.empty())
+        for (int k = 0; k < 16; ++k) {
+          if (!std::isfinite(ibm[16 * j + k]) || std::abs(ibm[16 * j + k]) > 1e30)
+            L.fail(label + " inverse bind matrix " + std::to_string(j) +
+                   " holds a non-finite or implausibly large value");
+          inverseBind[k / 4][k % 4] = ibm[16 * j + k];  // column-major, as glTF stores it
+        }
+      jointTransforms[si].push_back(treeTransform(scene.nodes_, joint) * inverseBind);
+    }
+  }
+  for (size_t i = 0; i < nodeCount; ++i) {
+    const tinygltf::Node& gn = model.nodes[i];
+    Node& node = scene.nodes_[i];
+    if (node.mesh < 0) continue;
+    const std::string label = "node " + std::to_string(i) + " '" + node.name + "'";
+    if (gn.skin >= static_cast<int>(model.skins.size()))
+      L.fail(label + " refers to a missing skin");
+    for (double w : gn.weights)
+      if (!std::isfinite(w)) L.fail(label + " has a non-finite morph weight");
+    const std::vector<glm::dmat4>* joints = gn.skin >= 0 ? &jointTransforms[gn.skin] : nullptr;
+    std::optional<TriangleMesh> posed = posedMesh(scene.meshes_[node.mesh], gn, scene.nodes_,
+                                                  static_cast<int>(i), joints, L, label);
+    if (!posed) continue;
+    scene.meshes_.push_back({scene.meshes_[node.mesh].name, std::move(*posed), {}, {}, {}, {}});
+    node.mesh = static_cast<int>(scene.meshes_.size() - 1);
   }
 
   // Cameras: perspective ones, named after the first scene node that uses them.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <span>
@@ -35,6 +36,8 @@ struct Node {
   std::vector<int> children;
   glm::dmat4 local{1.0};
   glm::dmat4 world{1.0};
+  // Its mesh in meshes(): where the node poses the mesh (a skin, or morph weights that are not
+  // all zero), a copy made for it at load time, posed and in the node's space like any other.
   int mesh = -1;
   // EXT_mesh_gpu_instancing: the mesh drawn once per transform, each in the node's space
   // (world * instance); unset when the node draws its mesh once, as it is.
@@ -45,9 +48,22 @@ struct Node {
   std::optional<DecalSpec> decal;
 };
 
+struct SkinInfluence {
+  uint32_t joint;  // into its skin's joints
+  float weight;
+};
+
 struct Mesh {
   std::string name;
   TriangleMesh geometry;  // every TRIANGLES (or strip / fan) primitive, merged
+  // Morph targets: per target, each vertex's POSITION displacement (zero where its primitive's
+  // target has none), and the mesh's default weights.
+  std::vector<std::vector<glm::vec3>> targets;
+  std::vector<double> weights;
+  // JOINTS_n / WEIGHTS_n: vertex v's influences are influences[influenceStart[v] ..
+  // influenceStart[v + 1]) (those of weight > 0); both empty when no primitive is skinned.
+  std::vector<uint32_t> influenceStart;
+  std::vector<SkinInfluence> influences;
 };
 
 struct CameraDef {
