@@ -2,7 +2,7 @@
 """Writes the fuzzers' seed corpora (tests/fuzz/corpus/<target>/): small valid inputs made by
 the project's own tools.  Usage: make_corpus.py AOFIELD_EXECUTABLE
 The glTF seeds come from tests/cli/gltf_writer.py (plus a GLB, a strip, a sparse accessor, a
-camera, a hierarchy with a mirrored node, and gltfpack's compressed GLB of the box and its
+camera, a hierarchy with a mirrored node, a skinned and morphed triangle, and gltfpack's compressed GLB of the box and its
 instanced GLB of three boxes, and draco_transcoder's GLB of the box); the .aofield, field EXR, G-buffer and AO image come
 from `aofield bake`, `aofield gbuffer` and `aofield apply` on the smallest of them."""
 import json
@@ -44,6 +44,38 @@ def box(lo, hi):
     return pos, idx
 
 
+def rigged():
+    """A skinned, morphed triangle: two joints (one with an inverse bind matrix), weights to
+    normalise, and a morph target with a node weight overriding the mesh's."""
+    blob = bytearray()
+    views = []
+
+    def add(fmt, values):
+        while len(blob) % 4:
+            blob.append(0)
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": struct.calcsize("<" + fmt * len(values))})
+        blob.extend(struct.pack("<" + fmt * len(values), *values))
+        return len(views) - 1
+
+    ibm = [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1] + [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, -1, 1]
+    acc = [(add("f", [0, 0, 0, 1, 0, 0, 0, 1, 0]), 5126, 3, "VEC3"), (add("H", [0, 1, 2]), 5123, 3, "SCALAR"),
+           (add("B", [0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0]), 5121, 3, "VEC4"),
+           (add("f", [1, 0, 0, 0, 1, 0, 0, 0, 3, 1, 0, 0]), 5126, 3, "VEC4"),
+           (add("f", ibm), 5126, 2, "MAT4"), (add("f", [0, 0, 1, 0, 0, 0, 0, 0, 0]), 5126, 3, "VEC3")]
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+           "nodes": [{"name": "Root", "scale": [2, 2, 2], "children": [1, 2, 3]},
+                     {"name": "Skinned", "mesh": 0, "skin": 0, "weights": [0.5], "translation": [100, 0, 0],
+                      "extras": {"aofield": {"res": [2, 2, 2]}}},
+                     {"name": "A", "translation": [0, 5, 0]}, {"name": "B", "translation": [0, 0, 3]}],
+           "skins": [{"joints": [2, 3], "inverseBindMatrices": 4}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "JOINTS_0": 2, "WEIGHTS_0": 3}, "indices": 1,
+                                       "targets": [{"POSITION": 5}]}], "weights": [0.25]}],
+           "accessors": [{"bufferView": v, "componentType": c, "count": n, "type": t} for v, c, n, t in acc],
+           "bufferViews": views, "buffers": [{"byteLength": len(blob)}]}
+    doc["accessors"][0].update({"min": [0, 0, 0], "max": [1, 1, 0]})
+    return gw.glb_bytes(doc, bytes(blob))
+
+
 def main():
     aofield = sys.argv[1]
     bp, bi = box((-0.5, 0.0, -0.5), (0.5, 1.0, 0.5))
@@ -74,6 +106,8 @@ def main():
     strip["accessors"][0]["sparse"] = {"count": 1, "indices": {"bufferView": 1, "componentType": 5125},
                                        "values": {"bufferView": 0, "byteOffset": 0}}
     out("fuzz_scene", "strip_sparse.gltf", json.dumps(strip, separators=(",", ":")).encode())
+
+    out("fuzz_scene", "rigged.glb", rigged())
 
     server_requests(glb(small), json.dumps(small, separators=(",", ":")).encode())
 
