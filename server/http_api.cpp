@@ -3,6 +3,7 @@
 #include <httplib.h>
 
 #include <algorithm>
+#include <chrono>
 #include <optional>
 
 #include "base/manifest.h"
@@ -28,6 +29,40 @@ void sendError(httplib::Response& res, int status, const std::string& message) {
 const char* kUnauthorized =
     "missing or wrong bearer token (send Authorization: Bearer <token from --token-file>)";
 
+// A refused request's body is read and dropped so that a client still sending it gets the
+// answer rather than a reset, but only so far: an unauthenticated client must not hold a
+// thread or the server's memory.  The connection is closed after the answer.
+constexpr size_t kRefusalDrainBytes = size_t{16} << 20;
+constexpr auto kRefusalDrainTime = std::chrono::seconds(5);
+
+constexpr size_t kMaxJsonBody = size_t{1} << 20;
+
+void drainRefused(const httplib::Request& req, const httplib::ContentReader& reader) {
+  size_t seen = 0;
+  const auto deadline = std::chrono::steady_clock::now() + kRefusalDrainTime;
+  auto more = [&](size_t n) {
+    seen += n;
+    return seen <= kRefusalDrainBytes && std::chrono::steady_clock::now() < deadline;
+  };
+  if (req.is_multipart_form_data())
+    reader([&](const httplib::MultipartFormData&) { return more(0); },
+           [&](const char*, size_t n) { return more(n); });
+  else
+    reader([&](const char*, size_t n) { return more(n); });
+}
+
+void refuse(httplib::Response& res, int status, const std::string& message) {
+  sendError(res, status, message);
+  res.set_header("Connection", "close");
+}
+
+// Whether the request carries a body (a length other than 0, or chunks).
+bool hasBody(const httplib::Request& req) {
+  if (req.has_header("Transfer-Encoding")) return true;
+  const std::string length = req.get_header_value("Content-Length");
+  return !length.empty() && length.find_first_not_of('0') != std::string::npos;
+}
+
 // Holds one of the --max-uploads slots while an upload is read.
 class UploadSlot {
  public:
@@ -51,42 +86,54 @@ class UploadSlot {
 
 void postBake(ApiContext& ctx, const httplib::Request& req, httplib::Response& res,
               const httplib::ContentReader& reader) {
-  // The body is always read to its end, even for a refusal, so that the client gets the
-  // answer instead of a connection reset.
-  auto drain = [&] { reader([](const char*, size_t) { return true; }); };
+  auto drain = [&] { drainRefused(req, reader); };
   if (ctx.token && !ctx.token->allows(req.get_header_value("Authorization"))) {
     drain();
-    return sendError(res, 401, kUnauthorized);
+    return refuse(res, 401, kUnauthorized);
   }
   const std::string type = mediaType(req.get_header_value("Content-Type"));
   const std::optional<BodyKind> kind = bodyKindOf(type);
   const bool upload = kind == BodyKind::Glb;
   if (!kind) {
     drain();
-    return sendError(res, 415,
-                     "Content-Type must be application/json (a scene under the server's --root) or "
-                     "model/gltf-binary (an uploaded GLB), not '" +
-                         type + "'");
+    return refuse(res, 415,
+                  "Content-Type must be application/json (a scene under the server's --root) or "
+                  "model/gltf-binary (an uploaded GLB), not '" +
+                      type + "'");
   }
   std::optional<UploadSlot> slot;
   if (upload) slot.emplace(ctx.uploadsInFlight, ctx.limits.maxUploads);
   if (slot && !*slot) {
     drain();
-    return sendError(res, 429,
-                     "too many uploads at once (--max-uploads " +
-                         std::to_string(ctx.limits.maxUploads) + "); retry later");
+    return refuse(res, 429,
+                  "too many uploads at once (--max-uploads " +
+                      std::to_string(ctx.limits.maxUploads) + "); retry later");
   }
+  // A JSON request names its scene: it needs no more than kMaxJsonBody, whatever --max-body
+  // allows an upload (its parse costs many times its size).
+  const size_t limit =
+      upload ? ctx.limits.maxBodyBytes : std::min(ctx.limits.maxBodyBytes, kMaxJsonBody);
   std::string body;
   bool tooLarge = false;
+  size_t dropped = 0;
+  const auto start = std::chrono::steady_clock::now();
   const bool read = reader([&](const char* data, size_t n) {
-    if (body.size() + n > ctx.limits.maxBodyBytes) tooLarge = true;
-    if (!tooLarge) body.append(data, n);
-    return true;
+    if (body.size() + n > limit) tooLarge = true;
+    if (!tooLarge) {
+      body.append(data, n);
+      return true;
+    }
+    dropped += n;  // then drained as a refusal is
+    return dropped <= kRefusalDrainBytes &&
+           std::chrono::steady_clock::now() - start < kRefusalDrainTime;
   });
   if (tooLarge || (!read && res.status == 413))
-    return sendError(res, 413,
-                     "the request body is larger than this server's limit of " +
-                         std::to_string(ctx.limits.maxBodyBytes) + " bytes (--max-body)");
+    return refuse(res, 413,
+                  limit == ctx.limits.maxBodyBytes
+                      ? "the request body is larger than this server's limit of " +
+                            std::to_string(limit) + " bytes (--max-body)"
+                      : "a JSON request is at most " + std::to_string(limit) +
+                            " bytes (upload a GLB for a larger scene)");
   if (!read) return sendError(res, 400, "the request body could not be read");
   try {
     const std::multimap<std::string, std::string> query(req.params.begin(), req.params.end());
@@ -121,13 +168,26 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
   server.set_payload_max_length(ctx.limits.maxBodyBytes);
 
   server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
-    // POST checks the token itself, after reading the body (see postBake).
-    if (!ctx.token || req.method == "POST" || req.path == "/v1/health")
-      return httplib::Server::HandlerResponse::Unhandled;
-    if (ctx.token->allows(req.get_header_value("Authorization")))
-      return httplib::Server::HandlerResponse::Unhandled;
-    sendError(res, 401, kUnauthorized);
-    return httplib::Server::HandlerResponse::Handled;
+    // A submission checks the token itself, while it reads the body (see postBake).  Every
+    // other request is answered here before httplib reads a body it would buffer whole: only
+    // a submission takes one.
+    const bool submission = req.method == "POST" && req.path == "/v1/bakes";
+    if (submission) return httplib::Server::HandlerResponse::Unhandled;
+    const bool allowed = !ctx.token || req.path == "/v1/health" ||
+                         ctx.token->allows(req.get_header_value("Authorization"));
+    if (!allowed) {
+      refuse(res, 401, kUnauthorized);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (req.method == "POST") {
+      refuse(res, 404, "no such endpoint: POST " + req.path + " (submit bakes to POST /v1/bakes)");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (hasBody(req)) {
+      refuse(res, 400, req.method + " " + req.path + " takes no request body");
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
   });
 
   server.Post("/v1/bakes",

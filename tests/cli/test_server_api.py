@@ -6,6 +6,7 @@ import hashlib
 import json
 import os
 import shutil
+import socket
 import subprocess
 import tempfile
 import time
@@ -366,6 +367,75 @@ class Access(ServerTest):
         r = run("bake", "--server", srv.url, "--token-file", token_file, scene, "-o", out, "--cube", 8, "--quiet")
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertTrue(os.path.exists(os.path.join(out, "Sphere.aofield")))
+
+    def test_refusals_read_no_more_than_they_must(self):
+        """An unauthenticated client can make the server neither buffer a body nor hold a
+        thread: requests other than a submission are answered before their body is read,
+        a refused submission is drained for a few seconds at most, and nothing is a 500."""
+        token_file = os.path.join(self.dir, "token")
+        with open(token_file, "w") as f:
+            f.write("correct-horse-battery\n")
+        srv = self.server(extra=["--token-file", token_file, "--max-body", "512M"])
+        auth = "Authorization: Bearer correct-horse-battery\r\n"
+
+        def answer_to(head, first_body_bytes):
+            """Sends the head and part of the body; the status line of what comes back."""
+            s = socket.create_connection(("127.0.0.1", srv.port), timeout=20)
+            try:
+                s.sendall(head.encode() + first_body_bytes)
+                data = b""
+                while b"\r\n\r\n" not in data:
+                    chunk = s.recv(65536)
+                    if not chunk:
+                        break
+                    data += chunk
+                return data.split(b"\r\n", 1)[0].decode(), data
+            finally:
+                s.close()
+
+        big = "Content-Length: %d\r\n" % (64 << 20)
+        for extra, status in (("", "401"), (auth, "404")):
+            line, data = answer_to("POST /v1/other HTTP/1.1\r\nHost: x\r\n" + extra + big + "\r\n", b"x" * 65536)
+            self.assertIn(status, line)
+            self.assertIn(b"Connection: close", data)
+        line, _ = answer_to("DELETE /v1/bakes/nope HTTP/1.1\r\nHost: x\r\n" + auth + big + "\r\n", b"x" * 65536)
+        self.assertIn("400", line)
+        with open("/proc/%d/status" % srv.proc.pid) as f:
+            peak = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0]
+        self.assertLess(peak, 200 * 1024, "the server's peak resident memory, KiB")
+
+        # A submission without the token whose body trickles in: answered within the drain's
+        # few seconds while the client is still sending.
+        s = socket.create_connection(("127.0.0.1", srv.port), timeout=30)
+        s.sendall(b"POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: model/gltf-binary\r\n"
+                  b"Transfer-Encoding: chunked\r\n\r\n")
+        start = time.time()
+        data = b""
+        s.setblocking(False)
+        while time.time() - start < 30 and b"\r\n\r\n" not in data:
+            try:
+                s.sendall(b"1\r\nx\r\n")
+            except OSError:
+                pass
+            time.sleep(0.2)
+            try:
+                data += s.recv(65536)
+            except BlockingIOError:
+                pass
+        s.close()
+        self.assertIn(b" 401 ", data.split(b"\r\n", 1)[0])
+        self.assertLess(time.time() - start, 20)
+
+        # multipart is refused as a Content-Type, not a crash; JSON has its own small limit
+        headers = {"Authorization": "Bearer correct-horse-battery"}
+        status, body = srv.call("POST", "/v1/bakes", raw=b"--b\r\n\r\nx\r\n--b--\r\n", headers=headers,
+                                content_type="multipart/form-data; boundary=b")
+        self.assertEqual(status, 415, body)
+        status, body = srv.call("POST", "/v1/bakes", {"scene": "x.gltf", "objects": ["a"] * 300000},
+                                headers=headers)
+        self.assertEqual(status, 413, body)
+        self.assertIn("JSON request is at most", body["error"])
+        self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
 
     def test_one_server_per_data_directory(self):
         self.server()
