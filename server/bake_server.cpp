@@ -131,6 +131,11 @@ BakeServer::BakeServer(const ServeOptions& o) {
   if (o.httpThreads < 1 || o.httpThreads > 1024)
     throw Error("--http-threads must be between 1 and 1024");
   if (o.maxUploads < 1) throw Error("--max-uploads must be at least 1");
+  if (o.maxQueue < 1) throw Error("--max-queue must be at least 1");
+  if (o.keepJobs < 1)
+    throw Error("--keep-jobs must be at least 1 (a job is answered as it finishes)");
+  if (o.maxJobVoxels < 1 || o.maxJobObjects < 1)
+    throw Error("--max-job-voxels and --max-job-objects must be at least 1");
   std::optional<std::string> token;
   if (o.tokenFile) token = readTokenFile(*o.tokenFile);
   parts_ = std::make_unique<Parts>(o);

@@ -253,13 +253,10 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     Live& l = *live;
     order_.push_back(id);
     jobs_[id] = std::move(live);
-    if (l.job.cached) {
-      retire(l, records);
-    } else {
-      schedule(l, loaded.plans, options);
-    }
+    if (!l.job.cached) schedule(l, loaded.plans, options);
     out.finished = l.job.cached;
     out.job = describeLocked(l);
+    if (l.job.cached) retire(l, records);  // last: it may forget the job
   }
   append(records);
   return out;
@@ -270,15 +267,19 @@ void Scheduler::schedule(Live& live, const std::vector<bake::ObjectPlan>& plans,
   const std::string& id = live.job.id;
   for (JobObject& o : live.job.objects) {
     if (o.field) continue;
+    auto plan = std::find_if(plans.begin(), plans.end(), [&](const bake::ObjectPlan& p) {
+      return p.node == o.place.nodeIndex;
+    });
+    if (plan == plans.end())
+      throw Error("node '" + o.place.node + "' is no longer among the scene's objects");
+    // A job from the journal may hold the key of an earlier build (the bake revision or the
+    // format changed): it is baked, and keyed, as this build bakes it.
+    o.key = bake::bakeKey(*plan, options);
     if (auto it = tasks_.find(o.key); it != tasks_.end()) {
       if (it->second->jobs.insert(id).second) ++metrics_.bakesShared;
       o.source = ObjectSource::Shared;
       continue;
     }
-    auto plan = std::find_if(plans.begin(), plans.end(), [&](const bake::ObjectPlan& p) {
-      return p.node == o.place.nodeIndex && bake::bakeKey(p, options) == o.key;
-    });
-    if (plan == plans.end()) throw Error("internal: no plan for node '" + o.place.node + "'");
     auto task = std::make_shared<Task>();
     task->key = o.key;
     task->plan = *plan;
@@ -375,6 +376,19 @@ void Scheduler::resume(const std::string& id) {
   } catch (const Error& e) {
     problem = std::string("cannot read the scene again: ") + e.what();
   }
+  // Keys again, as this build computes them: the journal may come from a build whose bake
+  // revision or format differed, and such a job must not be answered from the old entries.
+  if (problem.empty())
+    for (JobObject& o : job.objects) {
+      auto plan =
+          std::find_if(loaded.plans.begin(), loaded.plans.end(),
+                       [&](const bake::ObjectPlan& p) { return p.node == o.place.nodeIndex; });
+      if (plan == loaded.plans.end()) {
+        problem = "node '" + o.place.node + "' is no longer among the scene's objects";
+        break;
+      }
+      o.key = bake::bakeKey(*plan, options);
+    }
   std::map<std::string, std::optional<CachedField>> found;
   if (problem.empty())
     for (const JobObject& o : job.objects) found[o.key] = cache_.lookup(o.key);
@@ -384,14 +398,20 @@ void Scheduler::resume(const std::string& id) {
     if (!problem.empty()) {
       fail(live, problem, records);
     } else {
-      for (JobObject& o : live.job.objects) {
+      for (size_t k = 0; k < live.job.objects.size(); ++k) {
+        JobObject& o = live.job.objects[k];
+        o.key = job.objects[k].key;
         o.field = found[o.key];
         if (o.field && o.source == ObjectSource::Pending) o.source = ObjectSource::Cache;
       }
       live.scene = loaded.scene;
       live.accepted = Clock::now();
-      schedule(live, loaded.plans, options);  // the compacted journal already says queued
-      complete(live, records);
+      try {
+        schedule(live, loaded.plans, options);  // the compacted journal already says queued
+        complete(live, records);
+      } catch (const Error& e) {
+        fail(live, std::string("cannot be baked again: ") + e.what(), records);
+      }
     }
   }
   append(records);
@@ -615,8 +635,8 @@ json Scheduler::cancel(const std::string& id) {
     ++job.version;
     records.push_back(job.journalRecord());
     log_("job " + id + " cancelled");
-    retire(live, records);
     out = describeLocked(live);
+    retire(live, records);  // last: it may forget the job
   }
   append(records);
   return out;
@@ -703,8 +723,14 @@ void Scheduler::requeueAfterCorruption(const std::string& id, const std::string&
       fail(live, problem + " and " + failure + "; submit the job again", records);
     } else {
       live.scene = loaded.scene;
-      records.push_back(live.job.journalRecord());
-      schedule(live, loaded.plans, options);
+      try {
+        schedule(live, loaded.plans, options);
+        records.push_back(live.job.journalRecord());
+      } catch (const Error& e) {
+        fail(live,
+             problem + " and it cannot be baked again (" + e.what() + "); submit the job again",
+             records);
+      }
     }
   }
   append(records);

@@ -338,6 +338,12 @@ class Access(ServerTest):
             r = run("serve", "--listen", bad, "--data", os.path.join(self.dir, "d"))
             self.assertNotEqual(r.returncode, 0)
             self.assertIn("--listen", r.stderr)
+        # limits that would leave the server nothing to answer with (--keep-jobs 0 forgot a
+        # job while its answer was being written)
+        for option in ("--keep-jobs", "--max-queue", "--max-job-voxels", "--max-job-objects"):
+            r = run("serve", option, "0", "--data", os.path.join(self.dir, "d"))
+            self.assertNotEqual(r.returncode, 0)
+            self.assertIn(option, r.stderr)
 
     def test_bearer_token(self):
         token_file = os.path.join(self.dir, "token")

@@ -127,6 +127,40 @@ class Recovery(unittest.TestCase):
         for name in ("Sphere.aofield", "Sphere.aofield.exr"):
             self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
 
+    def test_a_journal_from_an_earlier_build_resumes_with_this_builds_keys(self):
+        """After an upgrade that changes bake keys (kFieldBakeRevision, the format), the
+        server starts, and unfinished jobs bake as this build bakes them."""
+        srv = self.server()
+        status, interrupted = srv.call("POST", "/v1/bakes", {"scene": "mid.gltf", "cube": 32})
+        status, waiting = srv.call("POST", "/v1/bakes", {"scene": "tiny.gltf", "cube": 8})
+        self.wait_running(srv, interrupted["id"])
+        srv.kill9()
+        path = os.path.join(self.data, "journal.jsonl")
+        with open(path) as f:
+            lines = [json.loads(line) for line in f if line.strip()]
+        changed = 0
+        for record in lines:
+            for o in record.get("job", {}).get("objects", []):
+                o["key"] = "0" * 63 + str(changed % 10)  # what an earlier build computed
+                changed += 1
+        self.assertGreater(changed, 0)
+        with open(path, "w") as f:
+            f.writelines(json.dumps(r) + "\n" for r in lines)
+        for _ in range(2):  # and again after the journal was compacted with the new keys
+            srv = self.server()
+            for j in (interrupted, waiting):
+                self.assertEqual(srv.wait(j["id"])["state"], "done")
+            srv.stop()
+        srv = self.server()
+        final = srv.call("GET", "/v1/bakes/" + interrupted["id"])[1]
+        out = os.path.join(self.dir, "after")
+        self.download_all(srv, final, out)
+        local = os.path.join(self.dir, "local")
+        r = run("bake", os.path.join(self.root, "mid.gltf"), "-o", local, "--cube", 32, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
+
     def test_corrupt_cache_entry_is_detected_dropped_and_rebaked(self):
         srv = self.server()
         status, job = srv.call("POST", "/v1/bakes", {"scene": "tiny.gltf", "cube": 8})
