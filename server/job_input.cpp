@@ -120,6 +120,17 @@ void JobInputs::removeUpload(const std::string& sha) {
   fs::remove(uploads_ / (sha + ".glb"), ec);
 }
 
+void JobInputs::removeUnfinishedWrites() {
+  std::error_code ec;
+  std::vector<fs::path> unfinished;
+  for (const fs::directory_entry& e : fs::directory_iterator(uploads_, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.starts_with(".") && name.find(".glb.tmp") != std::string::npos)
+      unfinished.push_back(e.path());
+  }
+  for (const fs::path& p : unfinished) fs::remove(p, ec);
+}
+
 std::vector<std::string> JobInputs::storedUploads() const {
   std::vector<std::string> out;
   std::error_code ec;

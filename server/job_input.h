@@ -53,6 +53,8 @@ class JobInputs {
   void storeUpload(std::string_view bytes, const std::string& sha256, const std::string& where);
   void removeUpload(const std::string& sha256);
   std::vector<std::string> storedUploads() const;
+  // Removes the temporary files of uploads whose writing a crash cut short.
+  void removeUnfinishedWrites();
   // Throws RequestError: 400 for a scene that cannot be baked, 403 / 404 for paths.
   LoadedScene load(const JobInput& input, const bake::BakeOptions& options) const;
 

@@ -47,6 +47,15 @@ JournalReplay Journal::replay(const std::filesystem::path& file) {
 
 Journal::Journal(std::filesystem::path file, const std::vector<json>& records)
     : file_(std::move(file)) {
+  // A crash during an earlier compaction leaves its temporary file (AtomicFile's naming).
+  std::error_code ec;
+  std::string prefix = ".";  // piece by piece: GCC 12's -Wrestrict misfires (bug 105329)
+  prefix += file_.filename().string();
+  prefix += ".tmp";
+  std::vector<std::filesystem::path> stale;
+  for (const auto& e : std::filesystem::directory_iterator(file_.parent_path(), ec))
+    if (e.path().filename().string().starts_with(prefix)) stale.push_back(e.path());
+  for (const auto& p : stale) std::filesystem::remove(p, ec);
   std::string text;
   for (const json& rec : records) text += rec.dump() + "\n";
   writeFileAtomically(file_, text);

@@ -100,16 +100,23 @@ class Connection {
 
   const std::string& shown() const { return shown_; }
 
-  // Sends a request, retrying connection failures and "busy" answers (429, 503) a few times.
+  // Which answers send() waits out and asks again: "busy" ones (429 and 503), only 503 (a
+  // submission handles a full queue itself), or none (a file's 503 means the server bakes it
+  // again, which the caller waits for by polling its job).
+  enum class Retry { Busy, Unavailable, None };
+
+  // Sends a request, retrying connection failures and the `retry` answers a few times.
   httplib::Result send(const std::string& method, const std::string& path,
-                       const std::string& body = {}, const std::string& contentType = {}) {
+                       const std::string& body = {}, const std::string& contentType = {},
+                       Retry retry = Retry::Busy) {
     constexpr int kBusyAttempts = 8, kUnreachableAttempts = 3;
     for (int attempt = 1;; ++attempt) {
       httplib::Result r = method == "GET" ? client_.Get(url_.prefix + path, headers_)
                           : method == "DELETE"
                               ? client_.Delete(url_.prefix + path, headers_)
                               : client_.Post(url_.prefix + path, headers_, body, contentType);
-      const bool busy = r && (r->status == 429 || r->status == 503);
+      const bool busy = r && ((r->status == 429 && retry == Retry::Busy) ||
+                              (r->status == 503 && retry != Retry::None));
       if ((r && !busy) || attempt == (r ? kBusyAttempts : kUnreachableAttempts)) return r;
       double wait = std::min(4.0, 0.25 * (1 << std::min(attempt - 1, 4)));
       if (busy && r->has_header("Retry-After")) {
@@ -186,43 +193,57 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
     }
   };
   try {
-    for (const bake::ObjectPlan& p : plans) {
-      const std::string what = scene.displayName() + ": node '" + p.name + "'";
-      std::string path = "/v1/bakes?object=" + percentEncoded(p.name) +
-                         "&res=" + std::to_string(p.res.x) + "," + std::to_string(p.res.y) + "," +
-                         std::to_string(p.res.z) + "&cube=" + std::to_string(p.cube) +
-                         "&padding=" + formatDouble(p.padding) +
-                         "&boundary=" + std::string(toString(options.boundary)) +
-                         "&method=" + std::string(bake::toString(options.method)) +
-                         "&name=" + percentEncoded(scene.displayName() + "#" + p.name);
-      json job =
-          server.expectJson(server.send("POST", path, objectGlb(p), "model/gltf-binary"), what);
-      const std::string key = bake::bakeKey(p, options);
-      if (!job.contains("objects") || job["objects"].size() != 1 ||
-          job["objects"][0].value("bake_key", "") != key)
-        throw Error(
-            what +
-            ": the bake server planned it differently (its bake key differs from this client's; "
-            "are both the same aofield version?)");
-      jobs.push_back({&p, job.at("id").get<std::string>(), job});
-      if (watch.sleep(std::chrono::milliseconds(0))) throw Interrupted();
-    }
+    // Jobs go in as the server's queue takes them: a 429 (--max-queue, shared with other
+    // clients) waits while the jobs already in make room, not fail the bake.
+    size_t submitted = 0;
+    auto submitMore = [&] {  // true while plans are left that the queue would not take
+      for (; submitted < plans.size(); ++submitted) {
+        const bake::ObjectPlan& p = plans[submitted];
+        const std::string what = scene.displayName() + ": node '" + p.name + "'";
+        std::string path = "/v1/bakes?object=" + percentEncoded(p.name) +
+                           "&res=" + std::to_string(p.res.x) + "," + std::to_string(p.res.y) + "," +
+                           std::to_string(p.res.z) + "&cube=" + std::to_string(p.cube) +
+                           "&padding=" + formatDouble(p.padding) +
+                           "&boundary=" + std::string(toString(options.boundary)) +
+                           "&method=" + std::string(bake::toString(options.method)) +
+                           "&name=" + percentEncoded(scene.displayName() + "#" + p.name);
+        const httplib::Result r = server.send("POST", path, objectGlb(p), "model/gltf-binary",
+                                              Connection::Retry::Unavailable);
+        if (r && r->status == 429) return true;
+        json job = server.expectJson(r, what);
+        const std::string key = bake::bakeKey(p, options);
+        if (!job.contains("objects") || job["objects"].size() != 1 ||
+            job["objects"][0].value("bake_key", "") != key)
+          throw Error(what +
+                      ": the bake server planned it differently (its bake key differs from this "
+                      "client's; are both the same aofield version?)");
+        jobs.push_back({&p, job.at("id").get<std::string>(), job});
+        if (watch.sleep(std::chrono::milliseconds(0))) throw Interrupted();
+      }
+      return false;
+    };
 
     size_t totalVoxels = 0;
     for (const bake::ObjectPlan& p : plans)
       totalVoxels += static_cast<size_t>(p.res.x) * p.res.y * p.res.z;
     bake::ProgressBar bar(totalVoxels, remote.progressBar);
     size_t shown = 0;
+    constexpr auto kFullQueuePatience = std::chrono::minutes(10);
+    auto lastProgress = std::chrono::steady_clock::now();
     auto poll = [&] {
       for (;;) {
+        const bool queueFull = submitMore();
         size_t done = 0;
-        bool all = true;
+        bool all = true, inFlight = false;
         for (Submission& s : jobs) {
-          if (!finished(s.job))
+          if (!finished(s.job)) {
             s.job = server.expectJson(server.send("GET", "/v1/bakes/" + s.id),
                                       scene.displayName() + ": node '" + s.plan->name + "'");
+            if (finished(s.job)) lastProgress = std::chrono::steady_clock::now();
+          }
           done += s.job["progress"].value("voxels_done", size_t{0});
           all = all && finished(s.job);
+          inFlight = inFlight || !finished(s.job);
           const std::string state = s.job.value("state", "");
           if (state == "failed" || state == "cancelled")
             throw Error(scene.displayName() + ": node '" + s.plan->name +
@@ -233,9 +254,17 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
         if (done > shown) {
           bar.add(done - shown);
           shown = done;
+          lastProgress = std::chrono::steady_clock::now();
         }
-        if (all) return;
-        if (watch.sleep(std::chrono::milliseconds(200))) throw Interrupted();
+        if (all && !queueFull) return;
+        // Others' jobs fill the queue and none of ours is there to make room: give up after
+        // a while rather than wait for ever.
+        if (queueFull && !inFlight &&
+            std::chrono::steady_clock::now() - lastProgress > kFullQueuePatience)
+          throw Error(scene.displayName() + ": the bake server's queue has been full for " +
+                      "10 minutes (its --max-queue); " + std::to_string(plans.size() - submitted) +
+                      " object(s) were not taken");
+        if (watch.sleep(std::chrono::milliseconds(queueFull ? 1000 : 200))) throw Interrupted();
       }
     };
     poll();
@@ -266,7 +295,8 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
           for (const json& f : s.job.at("files"))
             if (f.at("name") == serverName) sha = f.at("sha256").get<std::string>();
           const httplib::Result r =
-              server.send("GET", "/v1/bakes/" + s.id + "/files/" + percentEncoded(serverName));
+              server.send("GET", "/v1/bakes/" + s.id + "/files/" + percentEncoded(serverName), {},
+                          {}, Connection::Retry::None);
           if (r && r->status == 503 &&
               attempt < 3) {  // the server found its copy corrupt and bakes it again
             rebaking = true;

@@ -91,6 +91,7 @@ Scheduler::Scheduler(SchedulerConfig config, JobInputs& inputs, FieldCache& cach
   journal_ = std::make_unique<Journal>(config_.journalFile, records);
   for (const std::string& sha : inputs_.storedUploads())
     if (!uploadInUse(sha)) inputs_.removeUpload(sha);
+  inputs_.removeUnfinishedWrites();  // what a crash left of an upload being stored
 
   for (int i = 0; i < config_.workers; ++i)
     pools_.push_back(std::make_unique<bake::GlWorkerPool>(config_.backend, 1));
@@ -158,13 +159,17 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
   const bake::BakeOptions options = request.bakeOptions(config_.backend);
   // An upload stays pinned until its job is published, so that a job finishing meanwhile
   // does not delete the file this one is about to use.
+  // A refused submission (422, 429, 503, a scene that cannot be baked) takes its upload with
+  // it, unless another job or submission holds the same bytes.
   struct Pin {
     Scheduler* s = nullptr;
     std::string sha;
+    bool committed = false;  // a job holds the upload now
     ~Pin() {
       if (!s) return;
       std::lock_guard lock(s->mutex_);
       s->pinnedUploads_.erase(s->pinnedUploads_.find(sha));
+      if (!committed && !s->uploadInUse(sha)) s->inputs_.removeUpload(sha);
     }
   } pin;
   if (input.kind == JobInput::Kind::Upload) {
@@ -253,6 +258,7 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     Live& l = *live;
     order_.push_back(id);
     jobs_[id] = std::move(live);
+    pin.committed = true;
     if (!l.job.cached) schedule(l, loaded.plans, options);
     out.finished = l.job.cached;
     out.job = describeLocked(l);

@@ -284,6 +284,10 @@ class BadRequests(ServerTest):
                 contains="unknown query parameter")
         refused(400, "POST", upload_path(res=(4, 4)), raw=external, content_type="model/gltf-binary", contains="'res'")
         refused(400, "POST", "/v1/bakes?cube=8", {"scene": "ok.gltf"}, contains="query parameters")
+        plain = gw.sphere_scene()
+        for n in plain["nodes"]:
+            n.pop("extras", None)
+        refused(400, "POST", upload_path(), raw=glb_from_gltf(plain), content_type="model/gltf-binary")
         # bytes that are not UTF-8 (percent-decoded): a JSON refusal, and nothing left behind (the
         # queue below still takes its one job)
         glb = "model/gltf-binary"
@@ -320,6 +324,8 @@ class BadRequests(ServerTest):
         refused(404, "GET", "/v1/bakes/%s/files/nope.bin" % job["id"], contains="no file")
         self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
         self.assertIsNotNone(srv.proc.poll() is None)
+        # no refused upload was kept: only path jobs ran here
+        self.assertEqual(os.listdir(os.path.join(self.dir, "data", "uploads")), [])
 
     def test_no_root_means_uploads_only(self):
         srv = self.server()

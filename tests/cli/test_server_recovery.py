@@ -194,6 +194,39 @@ class Recovery(unittest.TestCase):
         self.assertEqual(fields(again), good)
         self.assertEqual(srv.metrics()["aofield_cache_corrupt_total"], 1)
 
+    def test_the_client_waits_out_a_full_queue_and_a_corrupt_entry(self):
+        """`bake --server` rides out what the server answers as temporary: a queue that others'
+        jobs fill for longer than its retries last, and a cached field found corrupt while it
+        downloads (the server bakes it again)."""
+        srv = self.server(extra=["--max-queue", "1"])
+        status, other = srv.call("POST", "/v1/bakes", {"scene": "big.gltf", "cube": 32})
+        self.assertEqual(status, 202)
+        self.wait_running(srv, other["id"])
+        out = os.path.join(self.dir, "out")
+        scene = os.path.join(self.root, "small.gltf")
+        r = run("bake", "--server", srv.url, scene, "-o", out, "--cube", 8, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(srv.call("GET", "/v1/bakes/" + other["id"])[1]["state"], "done")
+
+        def settings(k):
+            with open(os.path.join(self.data, "cache", k[:2], k, "entry.json")) as f:
+                return json.load(f)["settings"]
+        key = [k for k in cache_entries(self.data) if settings(k)["res"] == [5, 5, 5]][0]
+        victim = os.path.join(self.data, "cache", key[:2], key, "field.aofield")
+        stat = os.stat(victim)
+        with open(victim, "r+b") as f:  # one byte, same size and mtime: found when served
+            f.seek(200)
+            b = f.read(1)
+            f.seek(200)
+            f.write(bytes([b[0] ^ 0xFF]))
+        os.utime(victim, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+        again = os.path.join(self.dir, "again")
+        r = run("bake", "--server", srv.url, scene, "-o", again, "--cube", 8, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(filecmp.cmp(os.path.join(out, name), os.path.join(again, name), shallow=False))
+        self.assertEqual(srv.metrics()["aofield_cache_corrupt_total"], 1)
+
     def test_sigterm_keeps_unfinished_jobs(self):
         srv = self.server()
         status, job = srv.call("POST", "/v1/bakes", {"scene": "mid.gltf", "cube": 32})
