@@ -200,12 +200,12 @@ CachedField FieldCache::store(const std::string& key, const Scene& scene,
   return f;
 }
 
-std::optional<std::string> FieldCache::readVerified(const std::string& key,
-                                                    const std::string& fileName,
-                                                    std::string* problem) {
+std::optional<FieldCache::VerifiedFile> FieldCache::openVerified(const std::string& key,
+                                                                 const std::string& fileName,
+                                                                 std::string* problem) {
   std::string why;
   std::optional<CachedField> f = readEntry(key, &why);
-  auto fail = [&](const std::string& message) -> std::optional<std::string> {
+  auto fail = [&](const std::string& message) -> std::optional<VerifiedFile> {
     drop(key);
     if (problem) *problem = message;
     return std::nullopt;
@@ -213,13 +213,24 @@ std::optional<std::string> FieldCache::readVerified(const std::string& key,
   if (!f) return fail(why.empty() ? "cache entry " + key + " is missing" : why);
   auto expected = f->sha256.find(fileName);
   if (expected == f->sha256.end()) return fail("cache entry " + key + " has no file " + fileName);
-  std::ifstream in(entryDir(key) / fileName, std::ios::binary);
+  VerifiedFile out;
+  out.stream = std::make_shared<std::ifstream>(entryDir(key) / fileName, std::ios::binary);
+  std::ifstream& in = *out.stream;
   if (!in) return fail("cache entry " + key + ": " + fileName + " is missing");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad() ||
-      sha256Hex(std::as_bytes(std::span(bytes.data(), bytes.size()))) != expected->second)
+  Sha256 h;
+  std::vector<char> chunk(size_t{1} << 20);
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    const size_t n = static_cast<size_t>(in.gcount());
+    h.update(std::as_bytes(std::span(chunk.data(), n)));
+    out.size += n;
+  }
+  out.sha256 = h.hex();
+  if (in.bad() || out.sha256 != expected->second)
     return fail("cache entry " + key + ": " + fileName + " does not match its SHA-256 (corrupt)");
-  return bytes;
+  in.clear();
+  in.seekg(0);
+  return out;
 }
 
 void FieldCache::drop(const std::string& key) {

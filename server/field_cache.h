@@ -5,7 +5,9 @@
 #pragma once
 
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -28,10 +30,16 @@ class FieldCache {
   // Writes `baked` as the entry for `key` and returns it; an existing entry wins.
   CachedField store(const std::string& key, const Scene& scene, const bake::BakedObject& baked,
                     const bake::BakeOptions& options);
-  // One file of an entry, read and checked against its hash; nullopt after dropping a corrupt
-  // or missing entry.
-  std::optional<std::string> readVerified(const std::string& key, const std::string& fileName,
-                                          std::string* problem = nullptr);
+  // One file of an entry, opened and checked against its hash, its stream rewound for the
+  // reader (so that the bytes served are those of the file checked, even if the entry is
+  // dropped meanwhile); nullopt after dropping a corrupt or missing entry.
+  struct VerifiedFile {
+    std::shared_ptr<std::ifstream> stream;
+    uintmax_t size = 0;
+    std::string sha256;
+  };
+  std::optional<VerifiedFile> openVerified(const std::string& key, const std::string& fileName,
+                                           std::string* problem = nullptr);
   void drop(const std::string& key);
 
  private:

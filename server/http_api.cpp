@@ -217,7 +217,17 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
   server.Get(kJobFileRoute, guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                Scheduler::File f = ctx.scheduler.file(req.matches[1], req.matches[2]);
                res.set_header("ETag", "\"" + f.sha256 + "\"");
-               res.set_content(std::move(f.bytes), f.contentType.c_str());
+               if (!f.stream) return res.set_content(std::move(f.bytes), f.contentType.c_str());
+               // Streamed in pieces: a field can be hundreds of MB, and many are fetched at once.
+               res.set_content_provider(
+                   static_cast<size_t>(f.size), f.contentType,
+                   [stream = f.stream](size_t offset, size_t length, httplib::DataSink& sink) {
+                     std::vector<char> piece(std::min<size_t>(length, size_t{1} << 20));
+                     stream->seekg(static_cast<std::streamoff>(offset));
+                     stream->read(piece.data(), static_cast<std::streamsize>(piece.size()));
+                     const size_t n = static_cast<size_t>(stream->gcount());
+                     return n > 0 && sink.write(piece.data(), n);
+                   });
              }));
 
   server.Get("/v1/health", guarded([&ctx](const httplib::Request&, httplib::Response& res) {

@@ -674,8 +674,8 @@ Scheduler::File Scheduler::file(const std::string& id, const std::string& name) 
     if (key.empty()) throw RequestError(404, "job " + id + " has no file '" + name + "'");
   }
   std::string problem;
-  std::optional<std::string> bytes = cache_.readVerified(key, cachedName, &problem);
-  if (!bytes) {
+  std::optional<FieldCache::VerifiedFile> verified = cache_.openVerified(key, cachedName, &problem);
+  if (!verified) {
     ++metrics_.cacheCorrupt;
     log_(problem + "; dropped; job " + id + " bakes it again");
     requeueAfterCorruption(id, key, problem);
@@ -685,8 +685,9 @@ Scheduler::File Scheduler::file(const std::string& id, const std::string& name) 
             "; the field is being baked again: poll the job and fetch the file once it is done");
   }
   File f;
-  f.sha256 = sha256Hex(std::as_bytes(std::span(bytes->data(), bytes->size())));
-  f.bytes = std::move(*bytes);
+  f.sha256 = verified->sha256;
+  f.stream = std::move(verified->stream);
+  f.size = verified->size;
   f.contentType = "application/octet-stream";
   return f;
 }

@@ -69,6 +69,9 @@ class Scheduler {
 
   struct File {
     std::string bytes, sha256, contentType;
+    // A cached field is served from its verified file instead of `bytes`.
+    std::shared_ptr<std::ifstream> stream;
+    uintmax_t size = 0;
   };
   // A done job's output file, verified; a corrupt cache entry is dropped, the job goes back to
   // the queue, and RequestError 503 asks the client to wait for it and fetch again.
