@@ -232,6 +232,64 @@ class BakeCli(unittest.TestCase):
                 self.assertAlphaWithin(self.baked_alpha(path, "out-" + label), plain, tolerance, label)
 
     @unittest.skipUnless(shutil.which("gltfpack"), "needs gltfpack (Debian package gltfpack)")
+    def test_skinned_and_morphed_meshes_bake_where_they_are_posed(self):
+        # A ball beside a rock, both under the node with the field: once the ball placed 0.9
+        # along x, once skinned to a joint there (the skinned node's own translation, which
+        # glTF says to ignore, far off), once morphed there by a target of 1.8 at weight 0.5.
+        # The same field (1/255: the float sums round differently); unposed, the ball sits in
+        # the rock and the field differs.
+        pos, idx = gw.uv_sphere(0.4, (0.0, 0.0, 0.0), 16, 8)
+        rp, ri = gw.uv_sphere(0.3, (0.0, 0.0, 0.0), 16, 8)
+
+        def scene(name, ball_node, extend=None):
+            doc = gw.document([{"name": "Ball", "pos": pos, "idx": idx, "node": ball_node},
+                               {"name": "Rock", "pos": rp, "idx": ri}])
+            doc["nodes"].append({"name": "Prop", "extras": {"aofield": {"res": [8, 8, 8]}}, "children": [0, 1]})
+            doc["scenes"] = [{"nodes": [2]}]
+            if extend:
+                extend(doc)
+            return self.scene(doc, name)
+
+        def add_accessor(doc, fmt, values, count, kind, component):
+            buf = doc["buffers"][0]
+            blob = bytearray(base64.b64decode(buf["uri"].split(",", 1)[1]))
+            while len(blob) % 4:
+                blob.append(0)
+            doc["bufferViews"].append({"buffer": 0, "byteOffset": len(blob),
+                                       "byteLength": struct.calcsize("<" + fmt * len(values))})
+            blob.extend(struct.pack("<" + fmt * len(values), *values))
+            buf["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()
+            buf["byteLength"] = len(blob)
+            doc["accessors"].append({"bufferView": len(doc["bufferViews"]) - 1, "componentType": component,
+                                     "count": count, "type": kind})
+            return len(doc["accessors"]) - 1
+
+        def skinned(doc):
+            n = len(pos)
+            attributes = doc["meshes"][0]["primitives"][0]["attributes"]
+            attributes["JOINTS_0"] = add_accessor(doc, "B", [0] * (4 * n), n, "VEC4", 5121)
+            attributes["WEIGHTS_0"] = add_accessor(doc, "f", [1.0, 0.0, 0.0, 0.0] * n, n, "VEC4", 5126)
+            doc["nodes"].append({"name": "Bone", "translation": [0.9, 0, 0]})
+            doc["nodes"][2]["children"].append(3)
+            doc["nodes"][0]["skin"] = 0
+            doc["skins"] = [{"joints": [3]}]
+
+        def morphed(doc):
+            n = len(pos)
+            target = add_accessor(doc, "f", [1.8, 0.0, 0.0] * n, n, "VEC3", 5126)
+            doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": target}]
+            doc["meshes"][0]["weights"] = [0.0]
+            doc["nodes"][0]["weights"] = [0.5]
+
+        plain = self.baked_alpha(scene("plain.gltf", {"translation": [0.9, 0, 0]}), "plain", "Prop")
+        self.assertGreater(max(plain), 10)  # the ball occludes something
+        for name, node, extend in (("skinned.gltf", {"translation": [9, 9, 9]}, skinned),
+                                   ("morphed.gltf", {}, morphed)):
+            self.assertAlphaWithin(self.baked_alpha(scene(name, node, extend), "out-" + name, "Prop"),
+                                   plain, 1, name)
+        unposed = self.baked_alpha(scene("unposed.gltf", {}), "unposed", "Prop")
+        self.assertNotEqual(unposed, plain)
+
     def test_gpu_instanced_meshes_bake_as_their_copies(self):
         # Four nodes drawing one ball mesh, as gltfpack -mi writes them: one node with
         # EXT_mesh_gpu_instancing (float TRS; with -c also meshopt-compressed and quantised).
