@@ -518,16 +518,33 @@ void appendPosingData(Mesh& mesh, const std::vector<uint32_t>& source,
   }
 }
 
-// The transform of a node's space to the root of its tree (the product of the locals above
-// it), for any node, in a scene or not.
-glm::dmat4 treeTransform(const std::vector<Node>& nodes, int node) {
-  glm::dmat4 m(1.0);
-  size_t steps = 0;
-  for (int i = node; i >= 0; i = nodes[i].parent) {
-    if (++steps > nodes.size()) throw Error("the node graph has a cycle");
-    m = nodes[i].local * m;
+// Per node, the transform of its space to the root of its tree (the product of the locals
+// above it), for every node, in a scene or not; each once, without recursion. Refuses a
+// cycle, and trees deeper than kMaxNodeDepth (the walks over the tree recurse per level).
+constexpr size_t kMaxNodeDepth = 1024;
+
+std::vector<glm::dmat4> treeTransforms(const std::vector<Node>& nodes, const Loader& L) {
+  std::vector<glm::dmat4> tree(nodes.size());
+  std::vector<size_t> depth(nodes.size(), 0);  // 0: not yet known; a root has depth 1
+  std::vector<int> chain;
+  for (size_t start = 0; start < nodes.size(); ++start) {
+    chain.clear();
+    int i = static_cast<int>(start);
+    for (; i >= 0 && depth[i] == 0; i = nodes[i].parent) {
+      chain.push_back(i);
+      if (chain.size() > nodes.size()) L.fail("the node graph has a cycle");
+    }
+    size_t d = i >= 0 ? depth[i] : 0;
+    glm::dmat4 above = i >= 0 ? tree[i] : glm::dmat4(1.0);
+    for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+      depth[*it] = ++d;
+      if (d > kMaxNodeDepth)
+        L.fail("node " + std::to_string(*it) + " lies more than " + std::to_string(kMaxNodeDepth) +
+               " levels deep in the node tree (this loader's limit)");
+      above = tree[*it] = above * nodes[*it].local;
+    }
   }
-  return m;
+  return tree;
 }
 
 // The node's mesh as it poses it, in the node's space: morph targets by the node's weights
@@ -537,7 +554,7 @@ glm::dmat4 treeTransform(const std::vector<Node>& nodes, int node) {
 // Weights are divided by their sum; a vertex without weight keeps the node's transform.
 // nullopt when the node poses nothing.
 std::optional<TriangleMesh> posedMesh(const Mesh& mesh, const tinygltf::Node& gn,
-                                      const std::vector<Node>& nodes, int node,
+                                      const std::vector<glm::dmat4>& tree, int node,
                                       const std::vector<glm::dmat4>* jointTransforms,
                                       const Loader& L, const std::string& label) {
   const std::vector<double>& weights = gn.weights.empty() ? mesh.weights : gn.weights;
@@ -553,7 +570,7 @@ std::optional<TriangleMesh> posedMesh(const Mesh& mesh, const tinygltf::Node& gn
       if (weights[t] != 0.0)
         for (size_t v = 0; v < p.size(); ++v) p[v] += weights[t] * glm::dvec3(mesh.targets[t][v]);
   if (skinned) {
-    const glm::dmat4 nodeToWorld = treeTransform(nodes, node);
+    const glm::dmat4& nodeToWorld = tree[node];
     const glm::dmat4 worldToNode = glm::inverse(nodeToWorld);
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r)
@@ -802,6 +819,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     }
   }
 
+  const std::vector<glm::dmat4> tree = treeTransforms(scene.nodes_, L);
+
   // The default scene's roots; world transforms by walking down (no cycles: the tree check
   // above gives every node at most one parent, and a cycle would need a parentless root).
   std::vector<int> roots;
@@ -872,7 +891,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
                    " holds a non-finite or implausibly large value");
           inverseBind[k / 4][k % 4] = ibm[16 * j + k];  // column-major, as glTF stores it
         }
-      jointTransforms[si].push_back(treeTransform(scene.nodes_, joint) * inverseBind);
+      jointTransforms[si].push_back(tree[joint] * inverseBind);
     }
   }
   for (size_t i = 0; i < nodeCount; ++i) {
@@ -885,8 +904,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     for (double w : gn.weights)
       if (!std::isfinite(w)) L.fail(label + " has a non-finite morph weight");
     const std::vector<glm::dmat4>* joints = gn.skin >= 0 ? &jointTransforms[gn.skin] : nullptr;
-    std::optional<TriangleMesh> posed = posedMesh(scene.meshes_[node.mesh], gn, scene.nodes_,
-                                                  static_cast<int>(i), joints, L, label);
+    std::optional<TriangleMesh> posed =
+        posedMesh(scene.meshes_[node.mesh], gn, tree, static_cast<int>(i), joints, L, label);
     if (!posed) continue;
     scene.meshes_.push_back({scene.meshes_[node.mesh].name, std::move(*posed), {}, {}, {}, {}});
     node.mesh = static_cast<int>(scene.meshes_.size() - 1);

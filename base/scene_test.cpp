@@ -1,6 +1,7 @@
 #include "base/scene.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "base/error.h"
 #include "base/test_gltf.h"
@@ -104,6 +105,28 @@ TEST(Scene, JsonNestedDeeperThanAnyRealFileIsRefused) {
   // Brackets inside strings do not count.
   std::string quoted = triangleGltf(R"(,"extras":{"note":")" + std::string(1000, '[') + R"("})");
   EXPECT_NO_THROW(fromJson(quoted));
+}
+
+// Found by hand: the walks over the node tree recursed once per level, and a chain of 200,000
+// nodes (a 5 MB file) overflowed the stack.  Deeper than 1024 levels is refused; 1024 loads.
+TEST(Scene, NodeTreesDeeperThanAnyRealFileAreRefused) {
+  auto chain = [](int depth) {
+    nlohmann::json nodes = nlohmann::json::array();
+    for (int i = 0; i + 1 < depth; ++i) nodes.push_back({{"children", {i + 1}}});
+    nodes.push_back({{"name", "Leaf"}});
+    return nlohmann::json{{"asset", {{"version", "2.0"}}},
+                          {"scene", 0},
+                          {"scenes", {{{"nodes", {0}}}}},
+                          {"nodes", nodes}}
+        .dump();
+  };
+  EXPECT_EQ(fromJson(chain(1024)).findNode("Leaf"), 1023);
+  test_gltf::expectRefused(chain(200000), "more than 1024 levels deep");
+  // A cycle outside the default scene (each node with one parent, none a root) is refused too.
+  test_gltf::expectRefused(
+      std::string(R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{},)"
+                  R"({"children":[2]},{"children":[1]}]})"),
+      "cycle");
 }
 
 }  // namespace
