@@ -38,6 +38,14 @@ size_t voxelsOf(const bake::ObjectPlan& p) {
   return static_cast<size_t>(p.res.x) * p.res.y * p.res.z;
 }
 
+// What --max-job-voxels counts: voxels at the default cube size; a voxel of a larger cube
+// costs (cube / 32)^2 of them, as its render does (a job of res 16^3 at cube 1024 is a
+// thousand of the same job at cube 32).
+double voxelWorkOf(const bake::ObjectPlan& p) {
+  const double scale = std::max(1.0, static_cast<double>(p.cube) / bake::kDefaultCube);
+  return static_cast<double>(voxelsOf(p)) * scale * scale;
+}
+
 }  // namespace
 
 Scheduler::Scheduler(SchedulerConfig config, JobInputs& inputs, FieldCache& cache, Metrics& metrics,
@@ -191,11 +199,20 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
                                 std::to_string(config_.maxJobObjects) +
                                 " per job (--max-job-objects)");
   size_t voxels = 0;
-  for (const bake::ObjectPlan& p : loaded.plans) voxels += voxelsOf(p);
-  if (voxels > config_.maxJobVoxels)
+  double work = 0.0;
+  for (const bake::ObjectPlan& p : loaded.plans) {
+    voxels += voxelsOf(p);
+    work += voxelWorkOf(p);
+  }
+  if (work > static_cast<double>(config_.maxJobVoxels))
     throw RequestError(
-        422, "the job has " + std::to_string(voxels) + " voxels; this server takes at most " +
-                 std::to_string(config_.maxJobVoxels) + " per job (--max-job-voxels)");
+        422, "the job has " + std::to_string(voxels) + " voxels" +
+                 (work > static_cast<double>(voxels)
+                      ? " (" + std::to_string(static_cast<size_t>(work)) + " counted at cube " +
+                            std::to_string(bake::kDefaultCube) + ")"
+                      : std::string()) +
+                 "; this server takes at most " + std::to_string(config_.maxJobVoxels) +
+                 " per job (--max-job-voxels)");
 
   auto live = std::make_unique<Live>();
   Job& job = live->job;

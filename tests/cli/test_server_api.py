@@ -272,6 +272,7 @@ class BadRequests(ServerTest):
         post(413, None, raw="x" * 70000, content_type="model/gltf-binary", contains="--max-body")
         post(413, {"scene": "ok.gltf", "objects": ["Sphere"] * 9000}, contains="--max-body")
         post(422, {"scene": "ok.gltf", "res": [11, 10, 10]}, contains="--max-job-voxels")
+        post(422, {"scene": "ok.gltf", "res": [8, 8, 8], "cube": 64}, contains="2048 counted at cube 32")
         post(415, None, raw="scene=ok.gltf", content_type="application/x-www-form-urlencoded", contains="Content-Type")
         refused(400, "POST", upload_path(cube=8), raw=b"not a glb at all", content_type="model/gltf-binary",
                 contains="not a GLB")
