@@ -433,11 +433,33 @@ std::optional<std::vector<unsigned char>> decodedGeometry(std::span<const std::b
   return decodeMeshoptCompression(bytes, displayName, baseDir, read);
 }
 
+// What morph targets may cost: displacements stored (per target with a POSITION, one per
+// vertex of its mesh) and applied (per posing node, target of non-zero weight and vertex),
+// counted over the whole file.  A target may reuse another's accessor, and an accessor
+// without a bufferView costs the file nothing, so only a count bounds them.
+struct PosingBudget {
+  static constexpr size_t kMaxStored = size_t{1} << 25, kMaxApplied = size_t{1} << 28;
+  size_t stored = 0, applied = 0;
+};
+
+void spend(size_t& spent, size_t amount, size_t limit, const Loader& L, const std::string& what) {
+  if (amount > limit - spent)
+    L.fail("the file's morph targets " + what + " more than " + std::to_string(limit) +
+           " displacements (this loader's limit)");
+  spent += amount;
+}
+
 // A primitive's morph targets: per target, each of its `n` vertices' POSITION displacement
-// (all zero for a target without POSITION).
+// (empty for a target without POSITION).
 std::vector<std::vector<glm::vec3>> readMorphTargets(const tinygltf::Primitive& p, size_t n,
-                                                     const Loader& L, const std::string& role) {
+                                                     const Loader& L, const std::string& role,
+                                                     PosingBudget& budget) {
   std::vector<std::vector<glm::vec3>> targets(p.targets.size());
+  size_t given = 0;
+  for (const auto& target : p.targets) given += target.count("POSITION");
+  // Before anything is read (the mesh's copy, made next, is what spends the budget).
+  size_t wouldHold = budget.stored;
+  spend(wouldHold, given * n, PosingBudget::kMaxStored, L, "hold");
   for (size_t t = 0; t < p.targets.size(); ++t) {
     const auto pos = p.targets[t].find("POSITION");
     if (pos == p.targets[t].end()) continue;
@@ -498,15 +520,20 @@ std::vector<std::vector<SkinInfluence>> readSkinInfluences(const tinygltf::Primi
 
 // Appends a primitive's morph and skin data to its mesh for the vertices it adds, each taken
 // from the primitive's vertex `source[k]`.
+// A target no primitive gives a POSITION stays empty; one that some do is zero for the rest.
 void appendPosingData(Mesh& mesh, const std::vector<uint32_t>& source,
                       const std::vector<std::vector<glm::vec3>>& targets,
-                      const std::vector<std::vector<SkinInfluence>>& skin) {
+                      const std::vector<std::vector<SkinInfluence>>& skin, PosingBudget& budget,
+                      const Loader& L) {
   const size_t before = mesh.geometry.positions.size(), after = before + source.size();
   if (mesh.targets.size() < targets.size()) mesh.targets.resize(targets.size());
   for (size_t t = 0; t < mesh.targets.size(); ++t) {
     std::vector<glm::vec3>& d = mesh.targets[t];
+    const bool given = t < targets.size() && !targets[t].empty();
+    if (d.empty() && !given) continue;
+    spend(budget.stored, after - d.size(), PosingBudget::kMaxStored, L, "hold");
     d.resize(after, glm::vec3(0.0f));
-    if (t < targets.size() && !targets[t].empty())
+    if (given)
       for (size_t k = 0; k < source.size(); ++k) d[before + k] = targets[t][source[k]];
   }
   if (skin.empty() && mesh.influenceStart.empty()) return;
@@ -556,27 +583,33 @@ std::vector<glm::dmat4> treeTransforms(const std::vector<Node>& nodes, const Loa
 std::optional<TriangleMesh> posedMesh(const Mesh& mesh, const tinygltf::Node& gn,
                                       const std::vector<glm::dmat4>& tree, int node,
                                       const std::vector<glm::dmat4>* jointTransforms,
-                                      const Loader& L, const std::string& label) {
+                                      PosingBudget& budget, const Loader& L,
+                                      const std::string& label) {
   const std::vector<double>& weights = gn.weights.empty() ? mesh.weights : gn.weights;
+  auto applies = [&](size_t t) {
+    return t < weights.size() && weights[t] != 0.0 && !mesh.targets[t].empty();
+  };
   bool morphs = false;
-  for (size_t t = 0; t < mesh.targets.size() && t < weights.size(); ++t)
-    morphs = morphs || weights[t] != 0.0;
-  const bool skinned = jointTransforms && !mesh.influenceStart.empty();
+  for (size_t t = 0; t < mesh.targets.size(); ++t) morphs = morphs || applies(t);
+  // A node whose transform is singular (a parent scaled to 0 hides its subtree) is drawn
+  // through it, collapsed as its mesh would be unskinned: the posed mesh has no place in
+  // its space.
+  const glm::dmat4& nodeToWorld = tree[node];
+  const glm::dmat4 worldToNode = glm::inverse(nodeToWorld);
+  bool invertible = glm::determinant(nodeToWorld) != 0.0;
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) invertible = invertible && std::isfinite(worldToNode[c][r]);
+  const bool skinned = jointTransforms && !mesh.influenceStart.empty() && invertible;
   if (!morphs && !skinned) return std::nullopt;
   TriangleMesh g = mesh.geometry;
   std::vector<glm::dvec3> p(g.positions.begin(), g.positions.end());
   if (morphs)
-    for (size_t t = 0; t < mesh.targets.size() && t < weights.size(); ++t)
-      if (weights[t] != 0.0)
+    for (size_t t = 0; t < mesh.targets.size(); ++t)
+      if (applies(t)) {
+        spend(budget.applied, p.size(), PosingBudget::kMaxApplied, L, "apply (node by node)");
         for (size_t v = 0; v < p.size(); ++v) p[v] += weights[t] * glm::dvec3(mesh.targets[t][v]);
+      }
   if (skinned) {
-    const glm::dmat4& nodeToWorld = tree[node];
-    const glm::dmat4 worldToNode = glm::inverse(nodeToWorld);
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r)
-        if (!std::isfinite(worldToNode[c][r]) || glm::determinant(nodeToWorld) == 0.0)
-          L.fail(label + " is skinned but its own transform is singular, so its mesh has no " +
-                 "place in its space");
     for (size_t v = 0; v < p.size(); ++v) {
       glm::dmat4 m(0.0);
       double sum = 0.0;
@@ -676,6 +709,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     scene.contentHash_ = h.hex();
   }
 
+  PosingBudget posingBudget;
   // Meshes: every triangle primitive merged, validated.
   for (size_t mi = 0; mi < model.meshes.size(); ++mi) {
     const tinygltf::Mesh& gm = model.meshes[mi];
@@ -712,7 +746,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           }
         }
       }
-      const std::vector<std::vector<glm::vec3>> targets = readMorphTargets(p, n, L, role);
+      const std::vector<std::vector<glm::vec3>> targets =
+          readMorphTargets(p, n, L, role, posingBudget);
       const std::vector<std::vector<SkinInfluence>> skin = readSkinInfluences(p, n, L, role);
       std::vector<uint32_t> order;
       if (p.indices >= 0) {
@@ -743,7 +778,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
         source = part.indices;
         part = withFlatNormals(part);
       }
-      appendPosingData(mesh, source, targets, skin);
+      appendPosingData(mesh, source, targets, skin, posingBudget, L);
       mesh.geometry.append(part, glm::dmat4(1.0));
     }
     mesh.weights = gm.weights;
@@ -904,8 +939,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     for (double w : gn.weights)
       if (!std::isfinite(w)) L.fail(label + " has a non-finite morph weight");
     const std::vector<glm::dmat4>* joints = gn.skin >= 0 ? &jointTransforms[gn.skin] : nullptr;
-    std::optional<TriangleMesh> posed =
-        posedMesh(scene.meshes_[node.mesh], gn, tree, static_cast<int>(i), joints, L, label);
+    std::optional<TriangleMesh> posed = posedMesh(
+        scene.meshes_[node.mesh], gn, tree, static_cast<int>(i), joints, posingBudget, L, label);
     if (!posed) continue;
     scene.meshes_.push_back({scene.meshes_[node.mesh].name, std::move(*posed), {}, {}, {}, {}});
     node.mesh = static_cast<int>(scene.meshes_.size() - 1);

@@ -130,6 +130,50 @@ TEST(Skinning, WeightlessVerticesKeepTheNodesTransformAndUnskinnedNodesTheirMesh
   expectNear(skinned.positions[skinned.indices[4]], {1, 0, 7});
 }
 
+// glTF ignores a skinned node's own transform, but the posed mesh is placed in the node's
+// space: where that space is singular (a parent scaled to 0 hides its subtree), the node's
+// mesh is drawn through it, collapsed as it would be unskinned, rather than the file refused.
+TEST(Skinning, ASingularNodeTransformCollapsesTheMeshAsUnskinned) {
+  Rigged r;
+  r.doc["nodes"][1]["scale"] = {0, 1, 1};
+  const TriangleMesh world = load(r.bytes()).worldGeometry();
+  ASSERT_EQ(world.positions.size(), 3u);
+  for (const glm::vec3& p : world.positions) EXPECT_EQ(p.x, 200.0f);
+}
+
+// Targets may share one accessor, and one without a bufferView costs the file nothing: their
+// count is bounded before any is read (found in review: 80 targets of 2^20 vertices in a
+// 1.7 KB file took 2.1 GB).
+TEST(MorphTargets, TheirCountIsBoundedBeforeAnyIsRead) {
+  const size_t n = size_t{1} << 20;
+  const uint32_t index = 0;
+  const float value[3] = {0, 0, 1};
+  std::vector<unsigned char> bin = bytesOf(&index, 4);
+  const std::vector<unsigned char> v = bytesOf(value, sizeof value);
+  bin.insert(bin.end(), v.begin(), v.end());
+  json targets = json::array();
+  for (int t = 0; t < 40; ++t) targets.push_back({{"POSITION", 0}});
+  const json doc = {
+      {"asset", {{"version", "2.0"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes", {{{"mesh", 0}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"targets", targets}}}}}}},
+      {"accessors",
+       {{{"componentType", 5126},
+         {"count", n},
+         {"type", "VEC3"},
+         {"sparse",
+          {{"count", 1},
+           {"indices", {{"bufferView", 0}, {"componentType", 5125}}},
+           {"values", {{"bufferView", 1}}}}}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 4}},
+        {{"buffer", 0}, {"byteOffset", 4}, {"byteLength", 12}}}},
+      {"buffers", {{{"byteLength", bin.size()}}}}};
+  expectRefused(glb(doc, bin), "morph targets hold more than 33554432 displacements");
+}
+
 TEST(MorphTargets, TheNodesWeightsOverrideTheMeshs) {
   Rigged r;
   r.doc["nodes"][1].erase("skin");
@@ -181,11 +225,6 @@ TEST(Skinning, EveryBrokenRuleIsAClearError) {
           "WEIGHTS_0 has 2 elements, not one per vertex (3)");
   refused([](Rigged& r) { r.doc["accessors"][5]["count"] = 2; },
           "morph target 0 POSITION has 2 elements");
-  refused(
-      [](Rigged& r) {
-        r.doc["nodes"][1]["scale"] = {0, 1, 1};
-      },
-      "is skinned but its own transform is singular");
   refused(
       [](Rigged& r) {
         const float huge = 1e38f;
