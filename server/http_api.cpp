@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <optional>
 
 #include "base/manifest.h"
@@ -113,20 +114,31 @@ void postBake(ApiContext& ctx, const httplib::Request& req, httplib::Response& r
   // allows an upload (its parse costs many times its size).
   const size_t limit =
       upload ? ctx.limits.maxBodyBytes : std::min(ctx.limits.maxBodyBytes, kMaxJsonBody);
-  std::string body;
+  // A declared length over the limit is refused before anything is read (httplib would
+  // otherwise read it all to skip it).
+  const std::string declared = req.get_header_value("Content-Length");
   bool tooLarge = false;
+  if (!declared.empty()) {
+    try {
+      tooLarge = std::stoull(declared) > limit;
+    } catch (const std::exception&) {
+      tooLarge = true;  // more digits than 64 bits hold
+    }
+  }
+  if (tooLarge) drain();
+  std::string body;
   size_t dropped = 0;
   const auto start = std::chrono::steady_clock::now();
-  const bool read = reader([&](const char* data, size_t n) {
-    if (body.size() + n > limit) tooLarge = true;
-    if (!tooLarge) {
-      body.append(data, n);
-      return true;
-    }
-    dropped += n;  // then drained as a refusal is
-    return dropped <= kRefusalDrainBytes &&
-           std::chrono::steady_clock::now() - start < kRefusalDrainTime;
-  });
+  const bool read = tooLarge || reader([&](const char* data, size_t n) {
+                      if (body.size() + n > limit) tooLarge = true;
+                      if (!tooLarge) {
+                        body.append(data, n);
+                        return true;
+                      }
+                      dropped += n;  // then drained as a refusal is
+                      return dropped <= kRefusalDrainBytes &&
+                             std::chrono::steady_clock::now() - start < kRefusalDrainTime;
+                    });
   if (tooLarge || (!read && res.status == 413))
     return refuse(res, 413,
                   limit == ctx.limits.maxBodyBytes
@@ -165,7 +177,9 @@ std::string jsonReplyBody(const json& body) {
 }
 
 void installRoutes(httplib::Server& server, ApiContext& ctx) {
-  server.set_payload_max_length(ctx.limits.maxBodyBytes);
+  // The limits are the handlers' own (postBake; any other body is refused before it is read):
+  // httplib's would read an over-long body to its end to skip it, however slowly it came.
+  server.set_payload_max_length(std::numeric_limits<size_t>::max());
 
   server.set_pre_routing_handler([&ctx](const httplib::Request& req, httplib::Response& res) {
     // A submission checks the token itself, while it reads the body (see postBake).  Every
@@ -240,7 +254,8 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
                          {"gl", ctx.scheduler.glDescription()},
                          {"queue_depth", g.queueDepth},
                          {"jobs", g.jobsByState},
-                         {"cache_entries", g.cacheEntries}});
+                         {"cache_entries", g.cacheEntries},
+                         {"max_body", ctx.limits.maxBodyBytes}});
              }));
 
   server.Get("/metrics", guarded([&ctx](const httplib::Request&, httplib::Response& res) {

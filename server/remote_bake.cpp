@@ -66,7 +66,17 @@ class InterruptWatch {
     sigaddset(&block, SIGPIPE);  // a dropped connection is an error, not the end of the process
     ::pthread_sigmask(SIG_BLOCK, &block, &old_);
   }
-  ~InterruptWatch() { ::pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+  // A SIGPIPE from a connection the server closed is still pending: taken first, or it
+  // would end the process the moment the mask is restored (found in review).
+  ~InterruptWatch() {
+    sigset_t pipe;
+    sigemptyset(&pipe);
+    sigaddset(&pipe, SIGPIPE);
+    const timespec now{0, 0};
+    while (::sigtimedwait(&pipe, nullptr, &now) == SIGPIPE) {
+    }
+    ::pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
   InterruptWatch(const InterruptWatch&) = delete;
   InterruptWatch& operator=(const InterruptWatch&) = delete;
 
@@ -196,6 +206,9 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
     // Jobs go in as the server's queue takes them: a 429 (--max-queue, shared with other
     // clients) waits while the jobs already in make room, not fail the bake.
     size_t submitted = 0;
+    std::string lastRefusal;  // the server's last 429, for the message if it never relents
+    // Between refused submissions the wait doubles, to 30 s: each try sends the upload again.
+    std::chrono::milliseconds busyWait(1000);
     auto submitMore = [&] {  // true while plans are left that the queue would not take
       for (; submitted < plans.size(); ++submitted) {
         const bake::ObjectPlan& p = plans[submitted];
@@ -207,10 +220,30 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
                            "&boundary=" + std::string(toString(options.boundary)) +
                            "&method=" + std::string(bake::toString(options.method)) +
                            "&name=" + percentEncoded(scene.displayName() + "#" + p.name);
-        const httplib::Result r = server.send("POST", path, objectGlb(p), "model/gltf-binary",
-                                              Connection::Retry::Unavailable);
-        if (r && r->status == 429) return true;
+        const std::string upload = objectGlb(p);
+        const httplib::Result r =
+            server.send("POST", path, upload, "model/gltf-binary", Connection::Retry::Unavailable);
+        if (r && r->status == 429) {
+          lastRefusal = r->body;
+          return true;
+        }
+        if (!r && (r.error() == httplib::Error::Write || r.error() == httplib::Error::Read)) {
+          // The server answered and closed before taking the whole upload (a refusal drains
+          // 16 MiB at most): requests without a body say whether that was its size or the
+          // token; otherwise it was busy.
+          const json health = server.expectJson(server.send("GET", "/v1/health"), what);
+          if (health.contains("max_body") && health["max_body"].is_number_unsigned() &&
+              upload.size() > health["max_body"].get<size_t>())
+            throw Error(what + ": its upload of " + std::to_string(upload.size()) +
+                        " bytes is larger than the bake server's --max-body of " +
+                        std::to_string(health["max_body"].get<size_t>()));
+          const httplib::Result probe = server.send("GET", "/v1/bakes?limit=1");
+          if (!probe || probe->status == 401) server.expect(probe, what);
+          lastRefusal = "the upload was cut short";
+          return true;  // busy: wait, and send it again
+        }
         json job = server.expectJson(r, what);
+        busyWait = std::chrono::milliseconds(1000);
         const std::string key = bake::bakeKey(p, options);
         if (!job.contains("objects") || job["objects"].size() != 1 ||
             job["objects"][0].value("bake_key", "") != key)
@@ -261,10 +294,11 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
         // a while rather than wait for ever.
         if (queueFull && !inFlight &&
             std::chrono::steady_clock::now() - lastProgress > kFullQueuePatience)
-          throw Error(scene.displayName() + ": the bake server's queue has been full for " +
-                      "10 minutes (its --max-queue); " + std::to_string(plans.size() - submitted) +
+          throw Error(scene.displayName() + ": the bake server has refused new jobs for 10 " +
+                      "minutes (" + lastRefusal + "); " + std::to_string(plans.size() - submitted) +
                       " object(s) were not taken");
-        if (watch.sleep(std::chrono::milliseconds(queueFull ? 1000 : 200))) throw Interrupted();
+        if (watch.sleep(queueFull ? busyWait : std::chrono::milliseconds(200))) throw Interrupted();
+        if (queueFull) busyWait = std::min(2 * busyWait, std::chrono::milliseconds(30000));
       }
     };
     poll();

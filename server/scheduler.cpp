@@ -189,7 +189,6 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     pin.s = this;
     pin.sha = input.upload;
     inputs_.storeUpload(uploadBytes, input.upload, input.displayName);
-    metrics_.uploadBytes += uploadBytes.size();
   }
   LoadedScene loaded = inputs_.load(input, options);
   input.sceneHash = loaded.scene->contentHash();
@@ -276,6 +275,7 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     order_.push_back(id);
     jobs_[id] = std::move(live);
     pin.committed = true;
+    if (pin.s) metrics_.uploadBytes += uploadBytes.size();  // accepted uploads only
     if (!l.job.cached) schedule(l, loaded.plans, options);
     out.finished = l.job.cached;
     out.job = describeLocked(l);

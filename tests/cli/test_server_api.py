@@ -439,6 +439,29 @@ class Access(ServerTest):
         self.assertIn(b" 401 ", data.split(b"\r\n", 1)[0])
         self.assertLess(time.time() - start, 20)
 
+        # The same with a declared length (httplib skips an over-long body by reading it all):
+        # a terabyte trickling in, without the token and with it.
+        for extra, status in ((b"", b" 401 "), (auth.encode(), b" 413 ")):
+            s = socket.create_connection(("127.0.0.1", srv.port), timeout=30)
+            s.sendall(b"POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: model/gltf-binary\r\n" + extra +
+                      b"Content-Length: 1099511627776\r\n\r\n")
+            start = time.time()
+            data = b""
+            s.setblocking(False)
+            while time.time() - start < 30 and b"\r\n\r\n" not in data:
+                try:
+                    s.sendall(b"x")
+                except OSError:
+                    pass
+                time.sleep(0.2)
+                try:
+                    data += s.recv(65536)
+                except (BlockingIOError, ConnectionResetError):
+                    pass
+            s.close()
+            self.assertIn(status, data.split(b"\r\n", 1)[0], extra)
+            self.assertLess(time.time() - start, 20)
+
         # multipart is refused as a Content-Type, not a crash; JSON has its own small limit
         headers = {"Authorization": "Bearer correct-horse-battery"}
         status, body = srv.call("POST", "/v1/bakes", raw=b"--b\r\n\r\nx\r\n--b--\r\n", headers=headers,
@@ -449,6 +472,21 @@ class Access(ServerTest):
         self.assertEqual(status, 413, body)
         self.assertIn("JSON request is at most", body["error"])
         self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
+
+    def test_a_large_upload_refused_mid_body_is_reported_not_a_sigpipe(self):
+        # Over 16 MiB, the refusal closes the connection while the client still writes: the
+        # client must report the 401 (found in review: it died of the pending SIGPIPE, rc -13).
+        token_file = os.path.join(self.dir, "token")
+        with open(token_file, "w") as f:
+            f.write("correct-horse-battery\n")
+        srv = self.server(extra=["--token-file", token_file])
+        pos, idx = gw.uv_sphere(1.0, (0.0, 0.0, 0.0), 900, 450)  # about 25 MB as an object GLB
+        doc = gw.document([{"name": "Ball", "pos": pos, "idx": idx,
+                            "extras": {"aofield": {"res": [2, 2, 2]}}}])
+        scene = self.scene(doc)
+        r = run("bake", "--server", srv.url, scene, "-o", os.path.join(self.dir, "out"), "--cube", 8)
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn("401", r.stderr)
 
     def test_one_server_per_data_directory(self):
         self.server()
