@@ -4,6 +4,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -11,6 +13,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/hash.h"
+#include "server/request_error.h"
 
 namespace aof::server {
 namespace fs = std::filesystem;
@@ -216,6 +219,10 @@ std::optional<FieldCache::VerifiedFile> FieldCache::openVerified(const std::stri
   VerifiedFile out;
   out.stream = std::make_shared<std::ifstream>(entryDir(key) / fileName, std::ios::binary);
   std::ifstream& in = *out.stream;
+  // Out of file handles (a flood of connections) says nothing about the entry: not dropped.
+  if (!in && (errno == EMFILE || errno == ENFILE))
+    throw RequestError(503, "the server cannot open files just now (" +
+                                std::string(std::strerror(errno)) + "); retry");
   if (!in) return fail("cache entry " + key + ": " + fileName + " is missing");
   Sha256 h;
   std::vector<char> chunk(size_t{1} << 20);
