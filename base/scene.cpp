@@ -438,7 +438,7 @@ std::optional<std::vector<unsigned char>> decodedGeometry(std::span<const std::b
 // counted over the whole file.  A target may reuse another's accessor, and an accessor
 // without a bufferView costs the file nothing, so only a count bounds them.
 struct PosingBudget {
-  static constexpr size_t kMaxStored = size_t{1} << 25, kMaxApplied = size_t{1} << 28;
+  static constexpr size_t kMaxStored = size_t{1} << 24, kMaxApplied = size_t{1} << 28;
   size_t stored = 0, applied = 0;
 };
 
@@ -681,12 +681,18 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
   const auto* data = reinterpret_cast<const unsigned char*>(input.data());
   const bool isGlb = input.size() >= 4 && std::memcmp(data, "glTF", 4) == 0;
   bool ok;
-  if (isGlb) {
-    ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(input.size()),
-                                   base);
-  } else {
-    ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
-                                  static_cast<unsigned>(input.size()), base);
+  try {
+    if (isGlb) {
+      ok = gltf.LoadBinaryFromMemory(&model, &err, &warn, data, static_cast<unsigned>(input.size()),
+                                     base);
+    } else {
+      ok = gltf.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
+                                    static_cast<unsigned>(input.size()), base);
+    }
+  } catch (const std::exception& e) {
+    // tinygltf indexes some inputs with at() (found by fuzz_scene: a GLB buffer without a
+    // uri over an empty BIN chunk threw std::out_of_range).
+    throw Error(displayName + ": malformed " + (isGlb ? "GLB" : "glTF") + ": " + e.what());
   }
   if (!ok) {
     std::string first = err.substr(0, err.find('\n'));

@@ -171,7 +171,7 @@ TEST(MorphTargets, TheirCountIsBoundedBeforeAnyIsRead) {
        {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 4}},
         {{"buffer", 0}, {"byteOffset", 4}, {"byteLength", 12}}}},
       {"buffers", {{{"byteLength", bin.size()}}}}};
-  expectRefused(glb(doc, bin), "morph targets hold more than 33554432 displacements");
+  expectRefused(glb(doc, bin), "morph targets hold more than 16777216 displacements");
 }
 
 TEST(MorphTargets, TheNodesWeightsOverrideTheMeshs) {
