@@ -34,12 +34,7 @@ struct Instanced {
     const int16_t rotations[8] = {0, 0, 0, 32767, 0, s, 0, s};
     const float scales[6] = {1, 1, 1, 2, 2, 2};
     json views = json::array();
-    auto add = [&](const void* p, size_t n) {
-      align4(bin);
-      views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
-      const std::vector<unsigned char> b = bytesOf(p, n);
-      bin.insert(bin.end(), b.begin(), b.end());
-    };
+    auto add = [&](const void* p, size_t n) { appendView(bin, views, p, n); };
     add(positions, sizeof positions);
     add(indices, sizeof indices);
     add(translations, sizeof translations);

@@ -38,12 +38,7 @@ struct Rigged {
     ibm[16 + 14] = -1.0f;  // column 3, row 2 of the second: translate(0, 0, -1)
     const float target[9] = {0, 0, 1, 0, 0, 0, 0, 0, 0};
     json views = json::array();
-    auto add = [&](const void* p, size_t n) {
-      align4(bin);
-      views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
-      const std::vector<unsigned char> b = bytesOf(p, n);
-      bin.insert(bin.end(), b.begin(), b.end());
-    };
+    auto add = [&](const void* p, size_t n) { appendView(bin, views, p, n); };
     add(positions, sizeof positions);
     add(indices, sizeof indices);
     add(joints, sizeof joints);

@@ -54,6 +54,15 @@ inline void align4(std::vector<unsigned char>& v) {
   while (v.size() % 4) v.push_back(0);
 }
 
+// Appends `n` bytes at `p` to `bin` (4-aligned) and a bufferView of buffer 0 over them to
+// `views`.
+inline void appendView(std::vector<unsigned char>& bin, json& views, const void* p, size_t n) {
+  align4(bin);
+  views.push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", n}});
+  const std::vector<unsigned char> b = bytesOf(p, n);
+  bin.insert(bin.end(), b.begin(), b.end());
+}
+
 // Loading `bytes` (a GLB or a .gltf's text) fails with an aof::Error whose message holds
 // `needle`.
 inline void expectRefused(const std::vector<unsigned char>& bytes, const std::string& needle) {

@@ -417,40 +417,17 @@ class Access(ServerTest):
             peak = [int(l.split()[1]) for l in f if l.startswith("VmHWM")][0]
         self.assertLess(peak, 200 * 1024, "the server's peak resident memory, KiB")
 
-        # A submission without the token whose body trickles in: answered within the drain's
-        # few seconds while the client is still sending.
-        s = socket.create_connection(("127.0.0.1", srv.port), timeout=30)
-        s.sendall(b"POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: model/gltf-binary\r\n"
-                  b"Transfer-Encoding: chunked\r\n\r\n")
-        start = time.time()
-        data = b""
-        s.setblocking(False)
-        while time.time() - start < 30 and b"\r\n\r\n" not in data:
-            try:
-                s.sendall(b"1\r\nx\r\n")
-            except OSError:
-                pass
-            time.sleep(0.2)
-            try:
-                data += s.recv(65536)
-            except BlockingIOError:
-                pass
-        s.close()
-        self.assertIn(b" 401 ", data.split(b"\r\n", 1)[0])
-        self.assertLess(time.time() - start, 20)
-
-        # The same with a declared length (httplib skips an over-long body by reading it all):
-        # a terabyte trickling in, without the token and with it.
-        for extra, status in ((b"", b" 401 "), (auth.encode(), b" 413 ")):
+        def answer_while_trickling(head, piece):
+            """Sends the head, then `piece` every 0.2 s until an answer's head is back (30 s at
+            most); that answer's status line, and how long it took."""
             s = socket.create_connection(("127.0.0.1", srv.port), timeout=30)
-            s.sendall(b"POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: model/gltf-binary\r\n" + extra +
-                      b"Content-Length: 1099511627776\r\n\r\n")
+            s.sendall(head)
             start = time.time()
             data = b""
             s.setblocking(False)
             while time.time() - start < 30 and b"\r\n\r\n" not in data:
                 try:
-                    s.sendall(b"x")
+                    s.sendall(piece)
                 except OSError:
                     pass
                 time.sleep(0.2)
@@ -459,8 +436,19 @@ class Access(ServerTest):
                 except (BlockingIOError, ConnectionResetError):
                     pass
             s.close()
-            self.assertIn(status, data.split(b"\r\n", 1)[0], extra)
-            self.assertLess(time.time() - start, 20)
+            return data.split(b"\r\n", 1)[0], time.time() - start
+
+        # A submission without the token whose body trickles in: answered within the drain's
+        # few seconds while the client is still sending; the same with a declared length
+        # (httplib skips an over-long body by reading it all): a terabyte trickling in,
+        # without the token and with it.
+        head = b"POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: model/gltf-binary\r\n"
+        for extra, piece, status in ((b"Transfer-Encoding: chunked\r\n", b"1\r\nx\r\n", b" 401 "),
+                                     (b"Content-Length: 1099511627776\r\n", b"x", b" 401 "),
+                                     (auth.encode() + b"Content-Length: 1099511627776\r\n", b"x", b" 413 ")):
+            line, seconds = answer_while_trickling(head + extra + b"\r\n", piece)
+            self.assertIn(status, line, extra)
+            self.assertLess(seconds, 20)
 
         # multipart is refused as a Content-Type, not a crash; JSON has its own small limit
         headers = {"Authorization": "Bearer correct-horse-battery"}

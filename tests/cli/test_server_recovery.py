@@ -68,6 +68,16 @@ class Recovery(unittest.TestCase):
             with open(os.path.join(out, f["name"]), "wb") as fh:
                 fh.write(data)
 
+    def assert_baked_as_locally(self, srv, job, scene, cube):
+        """The job's fields, downloaded, are the bytes a local bake of the scene writes."""
+        out = os.path.join(self.dir, "after")
+        self.download_all(srv, job, out)
+        local = os.path.join(self.dir, "local")
+        r = run("bake", os.path.join(self.root, scene), "-o", local, "--cube", cube, "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
+            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
+
     def test_cancel_mid_bake(self):
         srv = self.server()
         status, job = srv.call("POST", "/v1/bakes", {"scene": "big.gltf", "cube": 32})
@@ -119,13 +129,7 @@ class Recovery(unittest.TestCase):
             self.assertEqual(final["state"], "done", final)
         final = srv.call("GET", "/v1/bakes/" + interrupted["id"])[1]
         self.assertEqual(final["runs"], 2)
-        out = os.path.join(self.dir, "after")
-        self.download_all(srv, final, out)
-        local = os.path.join(self.dir, "local")
-        r = run("bake", os.path.join(self.root, "mid.gltf"), "-o", local, "--cube", 32, "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
-            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
+        self.assert_baked_as_locally(srv, final, "mid.gltf", 32)
 
     def test_a_journal_from_an_earlier_build_resumes_with_this_builds_keys(self):
         """After an upgrade that changes bake keys (kFieldBakeRevision, the format), the
@@ -153,13 +157,7 @@ class Recovery(unittest.TestCase):
             srv.stop()
         srv = self.server()
         final = srv.call("GET", "/v1/bakes/" + interrupted["id"])[1]
-        out = os.path.join(self.dir, "after")
-        self.download_all(srv, final, out)
-        local = os.path.join(self.dir, "local")
-        r = run("bake", os.path.join(self.root, "mid.gltf"), "-o", local, "--cube", 32, "--quiet")
-        self.assertEqual(r.returncode, 0, r.stderr)
-        for name in ("Sphere.aofield", "Sphere.aofield.exr"):
-            self.assertTrue(filecmp.cmp(os.path.join(local, name), os.path.join(out, name), shallow=False))
+        self.assert_baked_as_locally(srv, final, "mid.gltf", 32)
 
     def test_corrupt_cache_entry_is_detected_dropped_and_rebaked(self):
         srv = self.server()
