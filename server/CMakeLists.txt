@@ -8,6 +8,6 @@ add_library(aofield_server STATIC
 target_link_libraries(aofield_server PUBLIC aofield_bake PRIVATE PkgConfig::HTTPLIB Threads::Threads)
 
 add_executable(server_tests listen_address_test.cpp bake_request_test.cpp scene_root_test.cpp
-  journal_test.cpp shard_test.cpp auth_test.cpp)
+  journal_test.cpp shard_test.cpp auth_test.cpp field_cache_test.cpp)
 target_link_libraries(server_tests PRIVATE aofield_server GTest::gtest_main)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60)

@@ -34,6 +34,31 @@ void removeQuietly(const fs::path& p) {
   fs::remove_all(p, ec);
 }
 
+// Out of file handles (a flood of connections, a busy machine) says nothing about an entry.
+bool outOfFiles(int err) {
+  return err == EMFILE || err == ENFILE;
+}
+
+std::string outOfFilesMessage(const std::string& key, const std::string& name, int err) {
+  return "cache entry " + key + ": " + name + " cannot be opened just now (" + std::strerror(err) +
+         ")";
+}
+
+// The stream's SHA-256 to its end (nullopt on a read error), and how many bytes it held.
+std::optional<std::string> sha256Of(std::istream& in, uintmax_t* bytes = nullptr) {
+  if (!in) return std::nullopt;
+  Sha256 h;
+  std::vector<char> chunk(size_t{1} << 20);
+  while (in) {
+    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
+    const size_t n = static_cast<size_t>(in.gcount());
+    h.update(std::as_bytes(std::span(chunk.data(), n)));
+    if (bytes) *bytes += n;
+  }
+  if (in.bad()) return std::nullopt;
+  return h.hex();
+}
+
 void syncDirectory(const fs::path& dir) {
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return;
@@ -86,14 +111,17 @@ std::optional<FieldCache::FileState> FieldCache::fileState(const fs::path& p) co
                    static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec};
 }
 
-std::optional<CachedField> FieldCache::readEntry(const std::string& key,
-                                                 std::string* problem) const {
+std::optional<CachedField> FieldCache::readEntry(const std::string& key, Miss* miss) const {
   {
     std::lock_guard lock(mutex_);
     if (!keys_.count(key)) return std::nullopt;
     if (auto it = entries_.find(key); it != entries_.end()) return it->second;
   }
   std::ifstream in(entryDir(key) / kEntryFile);
+  if (!in && outOfFiles(errno)) {
+    if (miss) *miss = {outOfFilesMessage(key, kEntryFile, errno), false};
+    return std::nullopt;
+  }
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   try {
     if (j.is_discarded()) throw Error("entry.json is not valid JSON");
@@ -101,21 +129,20 @@ std::optional<CachedField> FieldCache::readEntry(const std::string& key,
     if (f.key != key) throw Error("entry.json names another key");
     return f;
   } catch (const Error& e) {
-    if (problem) *problem = "cache entry " + key + ": " + e.what();
+    if (miss) *miss = {"cache entry " + key + ": " + e.what(), true};
     return std::nullopt;
   }
 }
 
-std::optional<CachedField> FieldCache::lookup(const std::string& key, std::string* problem) {
-  std::string why;
+std::optional<CachedField> FieldCache::lookup(const std::string& key, Miss* miss) {
+  Miss why;
   std::optional<CachedField> f = readEntry(key, &why);
-  if (!f) {
-    if (!why.empty()) {
-      drop(key);
-      if (problem) *problem = why;
-    }
+  auto unusable = [&](Miss m) -> std::optional<CachedField> {
+    if (m.dropped) drop(key);
+    if (miss) *miss = std::move(m);
     return std::nullopt;
-  }
+  };
+  if (!f) return why.why.empty() ? std::nullopt : unusable(why);
   std::map<std::string, FileState> states;
   bool known;
   {
@@ -128,27 +155,18 @@ std::optional<CachedField> FieldCache::lookup(const std::string& key, std::strin
   std::map<std::string, FileState> now;
   for (const auto& [role, name] : f->files) {
     const auto st = fileState(entryDir(key) / name);
-    if (!st) {
-      drop(key);
-      if (problem) *problem = "cache entry " + key + ": " + name + " is missing";
-      return std::nullopt;
-    }
+    if (!st) return unusable({"cache entry " + key + ": " + name + " is missing", true});
     now[name] = *st;
     if (!known || !states.count(name) || !(states[name] == *st)) same = false;
   }
   if (!same) {
     for (const auto& [role, name] : f->files) {
-      std::string digest;
-      try {
-        digest = sha256File(entryDir(key) / name);
-      } catch (const Error&) {
-      }
-      if (digest != f->sha256.at(name) || now[name].size != f->sizes.at(name)) {
-        drop(key);
-        if (problem)
-          *problem = "cache entry " + key + ": " + name + " does not match its SHA-256 (corrupt)";
-        return std::nullopt;
-      }
+      std::ifstream in(entryDir(key) / name, std::ios::binary);
+      if (!in && outOfFiles(errno)) return unusable({outOfFilesMessage(key, name, errno), false});
+      const std::optional<std::string> digest = sha256Of(in);
+      if (digest != f->sha256.at(name) || now[name].size != f->sizes.at(name))
+        return unusable(
+            {"cache entry " + key + ": " + name + " does not match its SHA-256 (corrupt)", true});
     }
   }
   std::lock_guard lock(mutex_);
@@ -206,35 +224,29 @@ CachedField FieldCache::store(const std::string& key, const Scene& scene,
 std::optional<FieldCache::VerifiedFile> FieldCache::openVerified(const std::string& key,
                                                                  const std::string& fileName,
                                                                  std::string* problem) {
-  std::string why;
+  Miss why;
   std::optional<CachedField> f = readEntry(key, &why);
   auto fail = [&](const std::string& message) -> std::optional<VerifiedFile> {
     drop(key);
     if (problem) *problem = message;
     return std::nullopt;
   };
-  if (!f) return fail(why.empty() ? "cache entry " + key + " is missing" : why);
+  auto refuseForNow = [](const std::string& message) {
+    throw RequestError(503, message + "; retry");
+  };
+  if (!f && !why.why.empty() && !why.dropped) refuseForNow(why.why);
+  if (!f) return fail(why.why.empty() ? "cache entry " + key + " is missing" : why.why);
   auto expected = f->sha256.find(fileName);
   if (expected == f->sha256.end()) return fail("cache entry " + key + " has no file " + fileName);
   VerifiedFile out;
   out.stream = std::make_shared<std::ifstream>(entryDir(key) / fileName, std::ios::binary);
   std::ifstream& in = *out.stream;
-  // Out of file handles (a flood of connections) says nothing about the entry: not dropped.
-  if (!in && (errno == EMFILE || errno == ENFILE))
-    throw RequestError(503, "the server cannot open files just now (" +
-                                std::string(std::strerror(errno)) + "); retry");
+  if (!in && outOfFiles(errno)) refuseForNow(outOfFilesMessage(key, fileName, errno));
   if (!in) return fail("cache entry " + key + ": " + fileName + " is missing");
-  Sha256 h;
-  std::vector<char> chunk(size_t{1} << 20);
-  while (in) {
-    in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
-    const size_t n = static_cast<size_t>(in.gcount());
-    h.update(std::as_bytes(std::span(chunk.data(), n)));
-    out.size += n;
-  }
-  out.sha256 = h.hex();
-  if (in.bad() || out.sha256 != expected->second)
+  const std::optional<std::string> digest = sha256Of(in, &out.size);
+  if (digest != expected->second)
     return fail("cache entry " + key + ": " + fileName + " does not match its SHA-256 (corrupt)");
+  out.sha256 = *digest;
   in.clear();
   in.seekg(0);
   return out;

@@ -24,9 +24,16 @@ class FieldCache {
   explicit FieldCache(std::filesystem::path dir);
 
   size_t size() const;
+  // Why a lookup found no usable entry where the key was known: `dropped`, the entry was
+  // corrupt or incomplete and is gone; otherwise its files could not be opened just now for
+  // want of file handles (EMFILE, ENFILE), which says nothing about the entry: it is kept.
+  struct Miss {
+    std::string why;
+    bool dropped = false;
+  };
   // The entry, verified (a file's hash is checked again whenever its size, inode or mtime
-  // changed); nullopt if absent, or after dropping a corrupt entry (`problem` then says why).
-  std::optional<CachedField> lookup(const std::string& key, std::string* problem = nullptr);
+  // changed); nullopt if absent or, with `miss` filled in, unusable.
+  std::optional<CachedField> lookup(const std::string& key, Miss* miss = nullptr);
   // Writes `baked` as the entry for `key` and returns it; an existing entry wins.
   CachedField store(const std::string& key, const Scene& scene, const bake::BakedObject& baked,
                     const bake::BakeOptions& options);
@@ -51,7 +58,7 @@ class FieldCache {
   };
   std::filesystem::path entryDir(const std::string& key) const;
   std::optional<FileState> fileState(const std::filesystem::path& p) const;
-  std::optional<CachedField> readEntry(const std::string& key, std::string* problem) const;
+  std::optional<CachedField> readEntry(const std::string& key, Miss* miss) const;
 
   std::filesystem::path dir_;
   mutable std::mutex mutex_;

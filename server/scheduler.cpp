@@ -224,13 +224,15 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     o.place = {p.name, p.node, p.stem, loaded.scene->nodes()[p.node].world};
     o.key = bake::bakeKey(p, options);
     o.voxels = voxelsOf(p);
-    std::string problem;
-    if (auto f = cache_.lookup(o.key, &problem)) {
+    FieldCache::Miss miss;
+    if (auto f = cache_.lookup(o.key, &miss)) {
       o.field = std::move(*f);
       o.source = ObjectSource::Cache;
-    } else if (!problem.empty()) {
+    } else if (miss.dropped) {
       ++metrics_.cacheCorrupt;
-      log_(problem + "; dropped, it will be baked again");
+      log_(miss.why + "; dropped, it will be baked again");
+    } else if (!miss.why.empty()) {
+      throw RequestError(503, miss.why + "; retry");
     }
     job.objects.push_back(std::move(o));
   }
