@@ -132,6 +132,19 @@ std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options
   return plans;
 }
 
+FieldBakeRequest fieldRequest(const ObjectPlan& plan, const BakeOptions& options) {
+  FieldBakeRequest req;
+  req.object = &plan.geometry;
+  req.res = plan.res;
+  req.box = plan.box;
+  req.cube = plan.cube;
+  req.boundary = options.boundary;
+  req.method = options.method;
+  req.lodErrorTexels = options.lodErrorTexels;
+  req.refineTolerance = options.refineTolerance;
+  return req;
+}
+
 DecalBakeRequest decalRequest(const DecalPlan& plan, const BakeOptions& o) {
   DecalBakeRequest r;
   r.plan = &plan;
@@ -302,16 +315,7 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
   {
     ProgressBar bar(totalVoxels, options.progressBar);
     for (ObjectPlan& p : plans) {
-      FieldBakeRequest req;
-      req.object = &p.geometry;
-      req.res = p.res;
-      req.box = p.box;
-      req.cube = p.cube;
-      req.boundary = options.boundary;
-      req.method = options.method;
-      req.lodErrorTexels = options.lodErrorTexels;
-      req.refineTolerance = options.refineTolerance;
-      FieldBakeResult r = bakeField(pool, req, [&](size_t n) { bar.add(n); });
+      FieldBakeResult r = bakeField(pool, fieldRequest(p, options), [&](size_t n) { bar.add(n); });
       baked.push_back({std::move(p), std::move(r)});
     }
   }

@@ -21,6 +21,7 @@ namespace aof::bake {
 
 inline constexpr int kMinCube = 4;
 inline constexpr int kMaxCube = 1024;
+inline constexpr double kMaxLodErrorTexels = 8.0;  // --lod-error's range is 0 to this
 inline constexpr int kDefaultCube = 32;
 // The revision of the field bake's algorithms, part of bakeKey: bumped by every change that
 // changes a field's bytes for the same geometry and settings, so that a cache keyed by
@@ -74,6 +75,9 @@ std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options
 
 // The key that determines a bake's output: geometry, settings and format version.
 std::string bakeKey(const ObjectPlan& plan, const BakeOptions& options);
+// What bakeField needs for the plan under these options: every bake of a plan, local or on the
+// server, asks for it here, so that the same key gives the same bytes.
+FieldBakeRequest fieldRequest(const ObjectPlan& plan, const BakeOptions& options);
 
 struct BakedObject {
   ObjectPlan plan;

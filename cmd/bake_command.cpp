@@ -187,7 +187,7 @@ Action addBakeCommand(CLI::App& app) {
     if (!method)
       throw Error("--method '" + args->method + "': expected one of " + bake::methodNames());
     o.method = *method;
-    if (!(args->lodError >= 0.0 && args->lodError <= 8.0))
+    if (!(args->lodError >= 0.0 && args->lodError <= bake::kMaxLodErrorTexels))
       throw Error("--lod-error must be between 0 and 8 texels");
     o.lodErrorTexels = args->lodError;
     if (!(args->refine >= 0.0 && args->refine <= 0.5))

@@ -33,6 +33,12 @@ void checkPadding(double p, const std::string& field) {
   if (!std::isfinite(p) || p < 0.0) bad("'" + field + "' must be a finite number >= 0");
 }
 
+void checkLodError(double e, const std::string& field) {
+  static_assert(bake::kMaxLodErrorTexels == 8.0, "the message names the range");
+  if (!(e >= 0.0 && e <= bake::kMaxLodErrorTexels))
+    bad("'" + field + "' must be a number of texels in 0..8");
+}
+
 Boundary boundaryFrom(const std::string& s, const std::string& field) {
   auto b = parseBoundary(s);
   if (!b) bad("'" + field + "' must be one of fade, max, none");
@@ -58,13 +64,13 @@ std::string stringField(const json& v, const std::string& field) {
 }
 
 void readOptions(const json& j, BakeRequest& r, bool sceneAllowed) {
-  static const std::set<std::string> known = {"scene",   "objects",  "res",   "cube",
-                                              "padding", "boundary", "method"};
+  static const std::set<std::string> known = {"scene",   "objects",  "res",    "cube",
+                                              "padding", "boundary", "method", "lod_error"};
   if (!j.is_object()) bad("the request body must be a JSON object");
   for (auto it = j.begin(); it != j.end(); ++it)
     if (!known.count(it.key()) || (!sceneAllowed && it.key() == "scene"))
       bad("unknown field '" + it.key() +
-          "' (known: scene, objects, res, cube, padding, boundary, method)");
+          "' (known: scene, objects, res, cube, padding, boundary, method, lod_error)");
   if (auto it = j.find("scene"); it != j.end()) r.scene = stringField(*it, "scene");
   if (auto it = j.find("objects"); it != j.end()) {
     if (!it->is_array()) bad("'objects' must be an array of node names");
@@ -94,6 +100,11 @@ void readOptions(const json& j, BakeRequest& r, bool sceneAllowed) {
     r.boundary = boundaryFrom(stringField(*it, "boundary"), "boundary");
   if (auto it = j.find("method"); it != j.end())
     r.method = methodFrom(stringField(*it, "method"), "method");
+  if (auto it = j.find("lod_error"); it != j.end()) {
+    if (!it->is_number()) bad("'lod_error' must be a number");
+    r.lodError = it->get<double>();
+    checkLodError(r.lodError, "lod_error");
+  }
 }
 
 int parseInt(const std::string& text, const std::string& field) {
@@ -138,6 +149,7 @@ json BakeRequest::optionsJson() const {
   if (padding) j["padding"] = *padding;
   j["boundary"] = std::string(toString(boundary));
   j["method"] = std::string(bake::toString(method));
+  j["lod_error"] = lodError;
   return j;
 }
 
@@ -151,6 +163,7 @@ bake::BakeOptions BakeRequest::bakeOptions(gl::Backend backend) const {
   o.threads = 1;
   o.method = method;
   o.boundary = boundary;
+  o.lodErrorTexels = lodError;
   return o;
 }
 
@@ -172,13 +185,13 @@ BakeRequest requestFromOptions(const json& options) {
 
 BakeRequest parseUploadQuery(const std::multimap<std::string, std::string>& query) {
   static const std::set<std::string> known = {"object",   "res",    "cube", "padding",
-                                              "boundary", "method", "name"};
+                                              "boundary", "method", "name", "lod_error"};
   BakeRequest r;
   std::set<std::string> seen;
   for (const auto& [key, value] : query) {
     if (!known.count(key))
       bad("unknown query parameter '" + key +
-          "' (known: object, res, cube, padding, boundary, method, name)");
+          "' (known: object, res, cube, padding, boundary, method, name, lod_error)");
     if (key != "object" && !seen.insert(key).second)
       bad("query parameter '" + key + "' given more than once");
     if (key == "object") {
@@ -206,6 +219,9 @@ BakeRequest parseUploadQuery(const std::multimap<std::string, std::string>& quer
       r.boundary = boundaryFrom(value, "boundary");
     } else if (key == "method") {
       r.method = methodFrom(value, "method");
+    } else if (key == "lod_error") {
+      r.lodError = parseNumber(value, "lod_error");
+      checkLodError(r.lodError, "lod_error");
     } else if (key == "name") {
       if (value.empty() || value.size() > 1024 || !isUtf8(value))
         bad("'name' must hold 1..1024 bytes of UTF-8");

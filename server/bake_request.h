@@ -25,6 +25,7 @@ struct BakeRequest {
   std::optional<double> padding;
   Boundary boundary = bake::BakeOptions{}.boundary;
   bake::Method method = bake::BakeOptions{}.method;
+  double lodError = bake::BakeOptions{}.lodErrorTexels;  // raster: --lod-error, in texels
 
   // The options as JSON (the API's field names), for the journal and job descriptions.
   nlohmann::json optionsJson() const;

@@ -219,6 +219,7 @@ RemoteBake bakeRemotely(const Scene& scene, const std::vector<bake::ObjectPlan>&
                            "&padding=" + formatDouble(p.padding) +
                            "&boundary=" + std::string(toString(options.boundary)) +
                            "&method=" + std::string(bake::toString(options.method)) +
+                           "&lod_error=" + formatDouble(options.lodErrorTexels) +
                            "&name=" + percentEncoded(scene.displayName() + "#" + p.name);
         const std::string upload = objectGlb(p);
         const httplib::Result r =

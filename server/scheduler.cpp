@@ -477,15 +477,8 @@ void Scheduler::workerLoop(int index) {
     double writeSeconds = 0.0;
     if (baked) {
       try {
-        bake::FieldBakeRequest req;
-        req.object = &task->plan.geometry;
-        req.res = task->plan.res;
-        req.box = task->plan.box;
-        req.cube = task->plan.cube;
-        req.boundary = task->options.boundary;
-        req.method = task->options.method;
         bake::FieldBakeResult result = bake::bakeField(
-            pool, req,
+            pool, bake::fieldRequest(task->plan, task->options),
             [&](size_t n) {
               task->voxelsDone += n;
               metrics_.addVoxels(n);

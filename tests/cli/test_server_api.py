@@ -117,6 +117,23 @@ class EndToEnd(ServerTest):
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assert_same_bake(shard_local, shard_remote)
 
+    def test_the_lod_error_travels_to_the_server(self):
+        scene = self.scene(two_objects())
+        srv = self.server(workers=1)
+        for lod in ("0", "3"):
+            local = os.path.join(self.dir, "local" + lod)
+            remote = os.path.join(self.dir, "remote" + lod)
+            r = run("bake", scene, "-o", local, "--cube", 8, "--lod-error", lod, "--quiet")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            r = run("bake", "--server", srv.url, scene, "-o", remote, "--cube", 8, "--lod-error", lod, "--quiet")
+            self.assertEqual(r.returncode, 0, r.stderr + srv.log())
+            self.assert_same_bake(local, remote)
+            with open(os.path.join(remote, "manifest.json")) as f:
+                self.assertEqual(json.load(f)["settings"]["lod_error_texels"], float(lod))
+        code, job = srv.call("POST", "/v1/bakes", {"scene": "scene.gltf", "lod_error": 8.5})
+        self.assertEqual(code, 400)
+        self.assertIn("lod_error", job["error"])
+
     def test_submit_poll_download_by_path(self):
         root = os.path.join(self.dir, "root")
         scene = self.scene(gw.sphere_scene(res=(6, 6, 6)), "scenes/ball.gltf", root)
