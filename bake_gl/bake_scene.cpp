@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "bake_gl/progress.h"
+#include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/hash.h"
 
@@ -62,13 +64,43 @@ std::vector<int> selectedNodes(const Scene& scene, const BakeOptions& options) {
   return selected;
 }
 
+bool bakesAsField(const Node& node, const BakeOptions& options) {
+  return !node.decal || options.decalsAsFields;
+}
+
+// The file stem of every selected node, fields first, then decals (their files share one
+// directory). A name that an earlier node's took gets `_<node index>` appended, again until it
+// is neither taken nor any selected node's own name, so no suffix can take another node's name.
+std::map<int, std::string> fileStems(const Scene& scene, const BakeOptions& options) {
+  std::vector<int> order;
+  for (bool fields : {true, false})
+    for (int n : selectedNodes(scene, options))
+      if (bakesAsField(scene.nodes()[n], options) == fields) order.push_back(n);
+  std::set<std::string> own, taken;
+  for (int n : order) own.insert(fileStem(scene.nodes()[n].name));
+  std::map<int, std::string> stems;
+  for (int n : order) {
+    std::string stem = fileStem(scene.nodes()[n].name);
+    if (taken.count(stem)) {
+      std::string suffix = "_";
+      suffix += std::to_string(n);
+      do {
+        stem += suffix;
+      } while (taken.count(stem) || own.count(stem));
+    }
+    taken.insert(stem);
+    stems[n] = stem;
+  }
+  return stems;
+}
+
 }  // namespace
 
 std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options) {
   const std::string file = scene.displayName();
   std::vector<int> selected;
   for (int n : selectedNodes(scene, options))
-    if (!scene.nodes()[n].decal || options.decalsAsFields) selected.push_back(n);
+    if (bakesAsField(scene.nodes()[n], options)) selected.push_back(n);
   if (options.res) checkRes(*options.res, "--res");
   if (options.cube && (*options.cube < kMinCube || *options.cube > kMaxCube))
     throw Error("--cube " + std::to_string(*options.cube) + " is out of range " +
@@ -77,7 +109,7 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     throw Error("--padding must be a non-negative number");
 
   std::vector<ObjectPlan> plans;
-  std::set<std::string> stems;
+  const std::map<int, std::string> stems = fileStems(scene, options);
   for (int n : selected) {
     const Node& node = scene.nodes()[n];
     const std::string where = file + ": node '" + node.name + "'";
@@ -102,9 +134,7 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
         p.res[c] =
             std::clamp(static_cast<int>(std::lround(p.res[c] * options.resScale)), 1, kMaxFieldRes);
     p.cube = options.cube.value_or(kDefaultCube);
-    p.stem = fileStem(node.name);
-    if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
-    stems.insert(p.stem);
+    p.stem = stems.at(n);
     p.geometryHash = geometryHash(p.geometry);
     plans.push_back(std::move(p));
   }
@@ -117,16 +147,12 @@ std::vector<DecalPlan> planDecals(const Scene& scene, const BakeOptions& options
       if ((*options.decalRes)[c] < kMinDecalRes || (*options.decalRes)[c] > kMaxDecalRes)
         throw Error("--decal-res " + std::to_string((*options.decalRes)[c]) + " is out of range " +
                     std::to_string(kMinDecalRes) + ".." + std::to_string(kMaxDecalRes));
-  // Stems are unique across fields and decals alike (their files share the directory).
-  std::set<std::string> stems;
-  for (const ObjectPlan& p : planBake(scene, options)) stems.insert(p.stem);
+  const std::map<int, std::string> stems = fileStems(scene, options);
   std::vector<DecalPlan> plans;
   for (int n : selectedNodes(scene, options)) {
-    if (!scene.nodes()[n].decal || options.decalsAsFields) continue;
+    if (bakesAsField(scene.nodes()[n], options)) continue;
     DecalPlan p = planDecal(scene, n, {.res = options.decalRes, .resScale = options.resScale});
-    p.stem = fileStem(p.name);
-    if (stems.count(p.stem)) p.stem += "_" + std::to_string(n);
-    stems.insert(p.stem);
+    p.stem = stems.at(n);
     plans.push_back(std::move(p));
   }
   return plans;
@@ -300,7 +326,8 @@ nlohmann::json BakeSummary::toJson() const {
           {"gl", glDescription}};
 }
 
-BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
+BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
+                      const nlohmann::json& extraSettings) {
   const auto start = std::chrono::steady_clock::now();
   std::vector<ObjectPlan> plans = planBake(scene, options);
   const std::vector<DecalPlan> decals = planDecals(scene, options);
@@ -308,6 +335,7 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
   if (plans.empty() && decals.empty()) return summary;
   size_t totalVoxels = 0;
   for (const ObjectPlan& p : plans) totalVoxels += static_cast<size_t>(p.res.x) * p.res.y * p.res.z;
+  StagedDirectory out(options.outDir);  // an output directory it cannot make fails here
 
   GlWorkerPool pool(options.backend, options.threads);
   summary.glDescription = pool.description();
@@ -321,27 +349,24 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options) {
   }
   const std::vector<DecalBakeResult> bakedDecals = bakeDecals(pool, decals, options);
 
-  std::error_code ec;
-  std::filesystem::create_directories(options.outDir, ec);
-  if (ec)
-    throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() +
-                ")");
   Manifest manifest;
   manifest.toolVersion = toolVersion();
   manifest.inputFile = scene.displayName();
   manifest.inputHash = scene.contentHash();
   manifest.settings = bakeSettingsJson(options);
   manifest.settings["gl_context"] = summary.glDescription;
+  manifest.settings.update(extraSettings);
   for (const BakedObject& b : baked) {
-    manifest.entries.push_back(writeBakedObject(scene, b, options, options.outDir));
+    manifest.entries.push_back(writeBakedObject(scene, b, options, out.staging()));
     summary.voxels += b.result.field.voxelCount();
   }
   for (size_t i = 0; i < decals.size(); ++i) {
     manifest.entries.push_back(
-        writeBakedDecal(scene, decals[i], bakedDecals[i], options, options.outDir));
+        writeBakedDecal(scene, decals[i], bakedDecals[i], options, out.staging()));
     summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
   }
-  manifest.write(options.outDir / "manifest.json");
+  manifest.write(out.staging() / "manifest.json");
+  out.commit("manifest.json");
   summary.entries = manifest.entries;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;

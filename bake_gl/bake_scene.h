@@ -107,8 +107,10 @@ struct BakeSummary {
   nlohmann::json toJson() const;
 };
 
-// The whole command; nothing is written unless every object bakes.
-BakeSummary bakeScene(const Scene& scene, const BakeOptions& options);
+// The whole command; nothing is written unless every object bakes, and then every file
+// appears together, the manifest (its settings with `extraSettings` merged in) last.
+BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
+                      const nlohmann::json& extraSettings = nlohmann::json::object());
 
 nlohmann::json bakeSettingsJson(const BakeOptions& options);
 

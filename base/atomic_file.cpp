@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -80,6 +81,86 @@ void writeFileAtomically(const std::filesystem::path& target, std::span<const st
 
 void writeFileAtomically(const std::filesystem::path& target, std::string_view text) {
   writeFileAtomically(target, std::as_bytes(std::span(text.data(), text.size())));
+}
+
+const std::filesystem::path& OutputFiles::add(const std::filesystem::path& target,
+                                              const std::string& flag) {
+  const std::filesystem::path dir = target.parent_path();
+  if (target.filename().empty())
+    throw Error(flag + " '" + target.string() + "': names a directory, not a file");
+  if (!dir.empty() && !std::filesystem::is_directory(dir))
+    throw Error(flag + " '" + target.string() + "': directory '" + dir.string() +
+                "' does not exist");
+  if (std::filesystem::is_directory(target))
+    throw Error(flag + " '" + target.string() + "': is a directory");
+  const std::filesystem::path same = std::filesystem::weakly_canonical(target);
+  for (size_t i = 0; i < files_.size(); ++i)
+    if (std::filesystem::weakly_canonical(files_[i]->target()) == same)
+      throw Error(flag + " '" + target.string() + "': names the same file as " + flags_[i]);
+  flags_.push_back(flag);
+  files_.push_back(std::make_unique<AtomicFile>(target));
+  return files_.back()->temporaryPath();
+}
+
+void OutputFiles::commit() {
+  for (const auto& f : files_)
+    if (!std::filesystem::is_regular_file(f->temporaryPath()))
+      throw Error(f->target().string() + ": was not written");
+  for (const auto& f : files_) f->commit();
+}
+
+StagedDirectory::StagedDirectory(std::filesystem::path dir) : dir_(std::move(dir)) {
+  std::error_code ec;
+  for (std::filesystem::path p = dir_; !p.empty() && !std::filesystem::exists(p, ec);
+       p = p.parent_path()) {
+    created_.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  std::filesystem::create_directories(dir_, ec);
+  if (ec || !std::filesystem::is_directory(dir_))
+    throw Error(dir_.string() + ": cannot create output directory (" +
+                (ec ? ec.message() : std::string("a file is in the way")) + ")");
+  staging_ = temporaryName(dir_ / "staging");
+  if (!std::filesystem::create_directory(staging_, ec) || ec)
+    throw Error(dir_.string() + ": cannot write in the output directory (" +
+                (ec ? ec.message() : std::string("the staging name is taken")) + ")");
+}
+
+StagedDirectory::~StagedDirectory() {
+  std::error_code ec;
+  if (!staging_.empty()) std::filesystem::remove_all(staging_, ec);
+  if (committed_) return;
+  for (const std::filesystem::path& p : created_)
+    std::filesystem::remove(p, ec);  // only while empty, innermost first
+}
+
+void StagedDirectory::commit(const std::string& last) {
+  std::vector<std::filesystem::path> names;
+  bool hasLast = false;
+  for (const auto& e : std::filesystem::directory_iterator(staging_)) {
+    const std::filesystem::path name = e.path().filename();
+    const std::filesystem::path target = dir_ / name;
+    std::error_code ec;
+    const auto status = std::filesystem::symlink_status(target, ec);
+    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+        !std::filesystem::is_symlink(status))
+      throw Error(target.string() + ": is in the way of an output file (not a regular file)");
+    if (name == last)
+      hasLast = true;
+    else
+      names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  if (hasLast) names.push_back(last);
+  for (const auto& name : names) {
+    syncPath(staging_ / name, false);
+    if (::rename((staging_ / name).c_str(), (dir_ / name).c_str()) != 0)
+      throw Error((dir_ / name).string() + ": cannot move into place (" + std::strerror(errno) +
+                  ")");
+    committed_ = true;  // something of the output is in place: the directory stays
+  }
+  committed_ = true;
+  syncPath(dir_, true);
 }
 
 }  // namespace aof

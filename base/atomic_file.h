@@ -4,9 +4,11 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace aof {
 
@@ -31,5 +33,45 @@ class AtomicFile {
 
 void writeFileAtomically(const std::filesystem::path& target, std::span<const std::byte> bytes);
 void writeFileAtomically(const std::filesystem::path& target, std::string_view text);
+
+// A command's output files, committed together: each is written under a temporary name beside
+// its target, and commit() moves them all into place once every one is written, so that a
+// failure on the way leaves every target as it was.  Each target is checked when it is added,
+// before the work that fills it.
+class OutputFiles {
+ public:
+  // Registers an output and returns the path to write it to.  Throws aof::Error, naming `flag`,
+  // when the target's directory does not exist, the target is a directory or it is already an
+  // output.
+  const std::filesystem::path& add(const std::filesystem::path& target, const std::string& flag);
+  void commit();  // throws aof::Error
+
+ private:
+  std::vector<std::unique_ptr<AtomicFile>> files_;
+  std::vector<std::string> flags_;
+};
+
+// An output directory whose new files appear together: they are written into staging() (a
+// hidden directory inside it), and commit() checks that nothing is in their way, then renames
+// each into the directory, the file named `last` (the manifest) after all the others.
+// Destroyed without commit(), it removes the staging directory and the directories it made:
+// the file system is as it was.
+class StagedDirectory {
+ public:
+  // Creates `dir` (and its parents) and the staging directory; throws aof::Error.
+  explicit StagedDirectory(std::filesystem::path dir);
+  ~StagedDirectory();
+  StagedDirectory(const StagedDirectory&) = delete;
+  StagedDirectory& operator=(const StagedDirectory&) = delete;
+
+  const std::filesystem::path& staging() const { return staging_; }
+  void commit(const std::string& last = "manifest.json");  // throws aof::Error
+
+ private:
+  std::filesystem::path dir_;
+  std::filesystem::path staging_;
+  std::vector<std::filesystem::path> created_;  // innermost first
+  bool committed_ = false;
+};
 
 }  // namespace aof

@@ -138,6 +138,14 @@ Action addApplyCommand(CLI::App& app) {
     }
     auto backend = gl::parseBackend(a->gl);
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
+    // Every output is checked before the apply and appears with the others after it, or none.
+    OutputFiles outputs;
+    const std::filesystem::path& aoPath = outputs.add(a->out, "--output");
+    const std::filesystem::path* pngPath = a->png.empty() ? nullptr : &outputs.add(a->png, "--png");
+    const std::filesystem::path* tracePath =
+        a->trace.empty() ? nullptr : &outputs.add(a->trace, "--trace");
+    const std::filesystem::path* statsPath =
+        a->stats.empty() ? nullptr : &outputs.add(a->stats, "--stats");
 
     const Scene scene = Scene::load(a->scene);
     const GBuffer g = GBuffer::read(a->gbuffer);
@@ -182,13 +190,16 @@ Action addApplyCommand(CLI::App& app) {
       std::printf("apply ms: median %.3f min %.3f max %.3f\n", median, sorted.front(),
                   sorted.back());
     }
-    ao.write(a->out);
-    if (!a->png.empty()) ao.writePng(a->png);
+    ao.write(aoPath);
+    if (pngPath) ao.writePng(*pngPath);
     if (spuEngine) {
-      if (!a->trace.empty())
-        writeFileAtomically(a->trace, spu::chromeTrace(spuEngine->timeline()).dump());
-      if (!a->stats.empty())
-        writeFileAtomically(a->stats, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+      if (tracePath)
+        writeFileAtomically(*tracePath, spu::chromeTrace(spuEngine->timeline()).dump());
+      if (statsPath)
+        writeFileAtomically(*statsPath, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+    }
+    outputs.commit();
+    if (spuEngine) {
       const spu::SpuFrameStats& st = spuEngine->stats();
       std::printf(
           "spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA wait "

@@ -48,7 +48,8 @@ struct BakeArgs {
 // Decals are baked here, before anything is written: the server bakes fields only.
 bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
                                   const bake::BakeOptions& o, const nlohmann::json& extraSettings,
-                                  const std::vector<bake::DecalPlan>& decals) {
+                                  const std::vector<bake::DecalPlan>& decals,
+                                  StagedDirectory& out) {
   std::vector<bake::DecalBakeResult> bakedDecals;
   std::string localGl;
   if (!decals.empty()) {
@@ -56,12 +57,8 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
     localGl = pool.description();
     bakedDecals = bake::bakeDecals(pool, decals, o);
   }
-  std::error_code ec;
-  std::filesystem::create_directories(o.outDir, ec);
-  if (ec)
-    throw Error(o.outDir.string() + ": cannot create output directory (" + ec.message() + ")");
   for (const auto& [name, bytes] : remote.files)
-    writeFileAtomically(o.outDir / name, std::string_view(bytes));
+    writeFileAtomically(out.staging() / name, std::string_view(bytes));
   Manifest manifest;
   manifest.toolVersion = toolVersion();
   manifest.inputFile = scene.displayName();
@@ -72,8 +69,9 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
   manifest.entries = remote.entries;
   for (size_t i = 0; i < decals.size(); ++i)
     manifest.entries.push_back(
-        bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, o.outDir));
-  manifest.write(o.outDir / "manifest.json");
+        bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, out.staging()));
+  manifest.write(out.staging() / "manifest.json");
+  out.commit("manifest.json");
   bake::BakeSummary summary;
   summary.entries = manifest.entries;
   for (const bake::DecalPlan& d : decals)
@@ -237,10 +235,11 @@ Action addBakeCommand(CLI::App& app) {
         if (!plans.empty() || !decals.empty() || shard) {
           server::RemoteOptions remote{args->server, std::nullopt, o.progressBar};
           if (!args->tokenFile.empty()) remote.token = server::readTokenFile(args->tokenFile);
+          StagedDirectory out(o.outDir);  // before the server's work: -o must be writable
           server::RemoteBake r =
               plans.empty() ? server::RemoteBake{} : server::bakeRemotely(scene, plans, o, remote);
           fromCache = r.fromCache;
-          summary = writeRemoteBake(scene, std::move(r), o, extra, decals);
+          summary = writeRemoteBake(scene, std::move(r), o, extra, decals, out);
         }
       } else {
         summary = server::bakeShareLocally(scene, all, plans, *shard, o);

@@ -1,5 +1,6 @@
 #include <cstdio>
 
+#include "base/atomic_file.h"
 #include "base/camera.h"
 #include "base/error.h"
 #include "base/scene.h"
@@ -27,11 +28,14 @@ Action addGbufferCommand(CLI::App& app) {
     const glm::ivec2 size = parseImageSize(a->size);
     auto backend = gl::parseBackend(a->gl);
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
+    OutputFiles outputs;
+    const std::filesystem::path& gbufferPath = outputs.add(a->out, "--output");
     const Scene scene = Scene::load(a->scene);
     const Camera camera = resolveCamera(scene, a->camera, size.x, size.y);
     auto ctx = gl::createContext(*backend);
     const GBuffer g = renderGBuffer(*ctx, scene, camera);
-    g.write(a->out);
+    g.write(gbufferPath);
+    outputs.commit();
     size_t covered = 0;
     for (size_t i = 0; i < g.pixels(); ++i) covered += g.isBackground(i) ? 0 : 1;
     std::printf("gbuffer %dx%d: %zu surface pixels -> %s\n", size.x, size.y, covered,

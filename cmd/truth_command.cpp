@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/gbuffer.h"
 #include "base/scene.h"
@@ -26,13 +27,6 @@ struct TruthArgs {
   uint64_t seed = 1;
   int threads = 0;
 };
-
-// Outputs are written only after the trace; a missing directory is found before it.
-void checkOutputDirectory(const std::string& path, const std::string& flag) {
-  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
-  if (!dir.empty() && !std::filesystem::is_directory(dir))
-    throw Error(flag + " '" + path + "': directory '" + dir.string() + "' does not exist");
-}
 }  // namespace
 
 Action addTruthCommand(CLI::App& app) {
@@ -75,8 +69,11 @@ Action addTruthCommand(CLI::App& app) {
       throw Error("--threads must be between 0 and 1024");
     o.threads = args->threads;
     o.seed = args->seed;
-    checkOutputDirectory(args->out, "--output");
-    if (!args->png.empty()) checkOutputDirectory(args->png, "--png");
+    // Checked before the trace; written together after it.
+    OutputFiles outputs;
+    const std::filesystem::path& aoPath = outputs.add(args->out, "--output");
+    const std::filesystem::path* pngPath =
+        args->png.empty() ? nullptr : &outputs.add(args->png, "--png");
 
     const Scene scene = Scene::load(args->scene);
     measure::checkObjectsNamed(scene, o);
@@ -99,8 +96,9 @@ Action addTruthCommand(CLI::App& app) {
     const AoImage truth = measure::computeTruth(scene, gbuffer, o);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    truth.write(args->out);
-    if (!args->png.empty()) truth.writePng(args->png);
+    truth.write(aoPath);
+    if (pngPath) truth.writePng(*pngPath);
+    outputs.commit();
 
     size_t traced = 0;
     double sumAo = 0.0, sumStdErr = 0.0;

@@ -1,5 +1,6 @@
 #include "server/local_bake.h"
 
+#include "base/atomic_file.h"
 #include "base/error.h"
 
 namespace aof::server {
@@ -11,11 +12,7 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
   const nlohmann::json shardInfo = shardJson(shard, all, decals);
   const bool withDecals = shardBakesDecals(shard) && !decals.empty();
   if (share.empty() && !withDecals) {
-    std::error_code ec;
-    std::filesystem::create_directories(options.outDir, ec);
-    if (ec)
-      throw Error(options.outDir.string() + ": cannot create output directory (" + ec.message() +
-                  ")");
+    StagedDirectory out(options.outDir);
     Manifest m;
     m.toolVersion = toolVersion();
     m.inputFile = scene.displayName();
@@ -23,7 +20,8 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
     m.settings = bake::bakeSettingsJson(options);
     m.settings["gl_context"] = "";
     m.settings["shard"] = shardInfo;
-    m.write(options.outDir / "manifest.json");
+    m.write(out.staging() / "manifest.json");
+    out.commit("manifest.json");
     return {};
   }
   options.objects.clear();
@@ -46,11 +44,7 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
                     replannedDecals[i].stem + " instead of " + decals[i].stem +
                     " (its name clashes with another node's); rename one of them");
   }
-  bake::BakeSummary summary = bake::bakeScene(scene, options);
-  Manifest m = Manifest::read(options.outDir / "manifest.json");
-  m.settings["shard"] = shardInfo;
-  m.write(options.outDir / "manifest.json");
-  return summary;
+  return bake::bakeScene(scene, options, {{"shard", shardInfo}});
 }
 
 }  // namespace aof::server

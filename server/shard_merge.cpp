@@ -149,10 +149,11 @@ MergeSummary mergeShards(const std::vector<fs::path>& dirs, const fs::path& out)
     merged.entries.push_back(*entry);
   }
 
-  fs::create_directories(out, ec);
-  if (ec) throw Error(out.string() + ": cannot create output directory (" + ec.message() + ")");
-  for (const auto& [name, bytes] : files) writeFileAtomically(out / name, std::string_view(bytes));
-  merged.write(out / "manifest.json");
+  StagedDirectory staged(out);
+  for (const auto& [name, bytes] : files)
+    writeFileAtomically(staged.staging() / name, std::string_view(bytes));
+  merged.write(staged.staging() / "manifest.json");
+  staged.commit("manifest.json");
   return {shards.size(), merged.entries.size(), files.size()};
 }
 

@@ -207,6 +207,31 @@ class ApplyCli(unittest.TestCase):
         with open(self.path("ref.png"), "rb") as f:
             self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
 
+    def test_outputs_appear_together_or_not_at_all(self):
+        common = ("apply", self.scene(), "--gbuffer", self.gbuffer(), "--fields", self.fields())
+        ao, png = self.path("p1.exr"), self.path("p1.png")
+        # an output that cannot be written is found before the apply, and nothing is written
+        self.refuse(*common, "-o", ao, "--png", self.path("missing/p1.png"), expect="--png", output=ao)
+        os.mkdir(self.path("a_dir"))
+        self.refuse(*common, "--engine", "spu", "-o", ao, "--png", png, "--trace", self.path("a_dir"),
+                    expect="--trace", output=ao)
+        self.assertFalse(os.path.exists(png))
+        self.refuse(*common, "-o", ao, "--png", ao, expect="names the same file as --output", output=ao)
+        # a refused run leaves the outputs of the run before it as they were
+        ok(self, *common, "-o", ao, "--png", png)
+        with open(ao, "rb") as f:
+            before = f.read()
+        os.remove(png)
+        self.refuse(*common, "-o", ao, "--png", self.path("nope/x.png"), expect="--png")
+        with open(ao, "rb") as f:
+            self.assertEqual(f.read(), before)
+        self.assertEqual(sorted(n for n in os.listdir(self.d) if n.startswith(".")), [])
+        # truth and gbuffer check theirs before their work, too
+        self.refuse("truth", self.scene(), "--gbuffer", self.gbuffer(), "--rays", "4", "-o", self.path("t.exr"),
+                    "--png", self.path("missing/t.png"), expect="--png", output=self.path("t.exr"))
+        self.refuse("gbuffer", self.scene(), "--camera", "eye=0,4,6;target=0,0.5,0;up=0,1,0;fov=50", "-o",
+                    self.path("missing/g.exr"), expect="--output")
+
     def test_report_quick(self):
         out = self.path("report")
         ok(self, "report", self.scene(), "-o", out, "--quick", "--size", "120x68", "--rays", "32")

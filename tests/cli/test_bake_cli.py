@@ -60,6 +60,46 @@ class BakeCli(unittest.TestCase):
         # no temporary files are left behind
         self.assertEqual(sorted(os.listdir(out)), ["Sphere.aofield", "Sphere.aofield.exr", "manifest.json"])
 
+    def test_outputs_appear_together_or_not_at_all(self):
+        scene = self.scene(gw.sphere_scene())
+        out = os.path.join(self.dir, "out")
+        os.makedirs(os.path.join(out, "Sphere.aofield"))  # a directory where a field file goes
+        r = run("bake", scene, "-o", out, "--cube", "16", "--quiet")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("Sphere.aofield: is in the way", r.stderr)
+        self.assertEqual(os.listdir(out), ["Sphere.aofield"])  # no field, no manifest, no staging
+        # -o that is a file, or under one, fails before the bake and the file is kept
+        a_file = os.path.join(self.dir, "a_file")
+        with open(a_file, "w") as f:
+            f.write("keep")
+        for target in (a_file, os.path.join(a_file, "sub")):
+            r = run("bake", scene, "-o", target, "--cube", "16", "--quiet")
+            self.assertNotEqual(r.returncode, 0)
+            self.assertIn("cannot create output directory", r.stderr)
+        with open(a_file) as f:
+            self.assertEqual(f.read(), "keep")
+        # a refused bake into a new directory makes no directory (a failed remote bake: test_server_api)
+        r = run("bake", scene, "-o", os.path.join(self.dir, "new", "deeper"), "--object", "NoSuchNode")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertFalse(os.path.exists(os.path.join(self.dir, "new")))
+
+    def test_file_names_are_unique_whatever_the_node_names(self):
+        field = {"aofield": {"res": [4, 4, 4]}}
+        meshes = []
+        for k, name in enumerate(["a b", "a/b", "a_b_1", ".hidden", "caf\u00e9"]):
+            pos, idx = gw.uv_sphere(0.5, (3.0 * k, 1.0, 0.0), 12, 6)
+            meshes.append({"name": name, "pos": pos, "idx": idx, "extras": field})
+        scene = self.scene(gw.document(meshes))
+        out = os.path.join(self.dir, "out")
+        r = run("bake", scene, "-o", out, "--cube", "16", "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "manifest.json")) as f:
+            runtime = {e["node"]: e["files"]["runtime"] for e in json.load(f)["objects"]}
+        # "a/b" (node 1) clashes with "a b"; "a_b_1" is node 2's own name, so node 1 gets "_1" twice
+        self.assertEqual(runtime, {"a b": "a_b.aofield", "a/b": "a_b_1_1.aofield", "a_b_1": "a_b_1.aofield",
+                                   ".hidden": "_.hidden.aofield", "caf\u00e9": "caf__.aofield"})
+        self.assertEqual(len(os.listdir(out)), 2 * 5 + 1)
+
     def test_same_bytes_at_any_thread_count(self):
         scene = self.scene(gw.sphere_scene(res=(7, 5, 6)))
         outs = []
