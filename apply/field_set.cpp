@@ -15,7 +15,7 @@ int placedNode(const Scene& scene, const ManifestEntry& e, const std::filesystem
   if (node < 0) throw Error(mismatch + "the scene has no node '" + e.node + "'");
   if (!scene.nodes()[node].inScene)
     throw Error(mismatch + "node '" + e.node + "' is not in the default scene");
-  if (!e.geometryHash.empty() && geometryHash(scene.subtreeGeometry(node)) != e.geometryHash)
+  if (!e.geometryHash.empty() && geometryHash(scene.objectGeometry(node)) != e.geometryHash)
     throw Error(mismatch + "node '" + e.node + "' has other geometry than its " + e.kind +
                 " was baked from (rebake)");
   return node;
@@ -24,7 +24,7 @@ int placedNode(const Scene& scene, const ManifestEntry& e, const std::filesystem
 std::vector<uint8_t> selfMask(const Scene& scene, int node) {
   std::vector<uint8_t> mask(scene.nodes().size(), 0);
   for (size_t i = 0; i < scene.nodes().size(); ++i)
-    if (scene.isInSubtree(static_cast<int>(i), node)) mask[i] = 1;
+    if (scene.isInObject(static_cast<int>(i), node)) mask[i] = 1;
   return mask;
 }
 

@@ -116,7 +116,7 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     ObjectPlan p;
     p.node = n;
     p.name = node.name;
-    p.geometry = scene.subtreeGeometry(n);
+    p.geometry = scene.objectGeometry(n);
     if (p.geometry.empty()) throw Error(where + " has no triangle geometry to bake");
     const Box bounds = p.geometry.bounds();
     const double extent = std::max({bounds.size().x, bounds.size().y, bounds.size().z});

@@ -80,7 +80,7 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
   DecalPlan p;
   p.node = node;
   p.name = n.name;
-  p.objectGeometry = scene.subtreeGeometry(node);
+  p.objectGeometry = scene.objectGeometry(node);
   if (p.objectGeometry.empty()) throw Error(where + " has no triangle geometry to bake");
   p.worldGeometry.append(p.objectGeometry, n.world);
   p.geometryHash = geometryHash(p.objectGeometry);

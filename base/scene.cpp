@@ -994,11 +994,12 @@ void Scene::appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transf
     out.append(meshes_[n.mesh].geometry, transform * instance);
 }
 
-TriangleMesh Scene::subtreeGeometry(int root) const {
+TriangleMesh Scene::objectGeometry(int root) const {
   TriangleMesh out;
   std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& toRoot) {
     appendNodeMesh(out, i, toRoot);
-    for (int c : nodes_[i].children) walk(c, toRoot * nodes_[c].local);
+    for (int c : nodes_[i].children)
+      if (!nodes_[c].isObject()) walk(c, toRoot * nodes_[c].local);
   };
   walk(root, glm::dmat4(1.0));
   return out;
@@ -1019,6 +1020,14 @@ TriangleMesh Scene::worldGeometry(std::vector<int>* nodeOfTriangle) const {
 bool Scene::isInSubtree(int node, int ancestor) const {
   for (int i = node; i >= 0; i = nodes_[i].parent)
     if (i == ancestor) return true;
+  return false;
+}
+
+bool Scene::isInObject(int node, int object) const {
+  for (int i = node; i >= 0; i = nodes_[i].parent) {
+    if (i == object) return true;
+    if (nodes_[i].isObject()) return false;
+  }
   return false;
 }
 

@@ -46,6 +46,9 @@ struct Node {
   bool inScene = false;  // reachable from the default scene
   std::optional<FieldSpec> field;
   std::optional<DecalSpec> decal;
+
+  // Carries extras.aofield or extras.aodecal: an object with a field or decal of its own.
+  bool isObject() const { return field.has_value() || decal.has_value(); }
 };
 
 struct SkinInfluence {
@@ -94,8 +97,14 @@ class Scene {
   // scene or not) and instance of each mesh counted.
   static constexpr size_t kMaxTriangles = size_t{1} << 26;
 
-  // The geometry of the node's subtree in the node's own space (its own transform left out).
-  TriangleMesh subtreeGeometry(int node) const;
+  // What the field or decal of the object rooted at `node` is baked from: its subtree in its
+  // own space (its own transform left out), less the subtrees of descendants that are objects of
+  // their own (Node::isObject), whose occlusion their own fields and decals carry; counting it
+  // twice would double it.
+  TriangleMesh objectGeometry(int node) const;
+  // True when `node` is part of the object rooted at `object`: in its subtree and not in the
+  // subtree of a descendant object.
+  bool isInObject(int node, int object) const;
   // Every mesh instance of the default scene in world space; `nodeOfTriangle`, when given,
   // receives the node index of each triangle.
   TriangleMesh worldGeometry(std::vector<int>* nodeOfTriangle = nullptr) const;

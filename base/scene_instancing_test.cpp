@@ -98,7 +98,7 @@ TEST(GpuInstancing, EachInstanceIsItsTransformInTheNodesSpace) {
   EXPECT_NEAR(turned.x, 10.0, 1e-4);
   EXPECT_NEAR(turned.z, -4.0, 1e-4);
   // The node's subtree in its own space: the instances, not the node's transform.
-  const TriangleMesh local = scene.subtreeGeometry(1);
+  const TriangleMesh local = scene.objectGeometry(1);
   ASSERT_EQ(local.triangleCount(), 2u);
   EXPECT_NEAR(glm::length(glm::dvec3(local.positions[local.indices[4]]) -
                           glm::dvec3(second * glm::dvec4(corner, 1.0))),

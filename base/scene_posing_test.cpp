@@ -100,10 +100,10 @@ TEST(Skinning, JointsReplaceTheSkinnedNodesTransform) {
   expectNear(world.positions[world.indices[1]], byB({1, 0, 0}));
   expectNear(world.positions[world.indices[2]], 0.75 * byA({0, 1, 0}) + 0.25 * byB({0, 1, 0}));
   // The object's space is Root's: the same points without its scale.
-  const TriangleMesh object = scene.subtreeGeometry(scene.findNode("Root"));
+  const TriangleMesh object = scene.objectGeometry(scene.findNode("Root"));
   expectNear(object.positions[object.indices[0]], byA({0, 0, 0}) / 2.0);
   // The skinned node's own subtree: the same world points, in its space.
-  const TriangleMesh own = scene.subtreeGeometry(scene.findNode("Skinned"));
+  const TriangleMesh own = scene.objectGeometry(scene.findNode("Skinned"));
   expectNear(own.positions[own.indices[1]], (byB({1, 0, 0}) / 2.0) - glm::dvec3(100, 0, 0));
   // The unposed mesh is still there, for the nodes that draw it as it is.
   EXPECT_EQ(scene.meshes()[0].geometry.positions[1], glm::vec3(1, 0, 0));
@@ -116,7 +116,7 @@ TEST(Skinning, WeightlessVerticesKeepTheNodesTransformAndUnskinnedNodesTheirMesh
   r.doc["nodes"][0]["children"].push_back(4);
   r.doc["nodes"].push_back({{"name", "Plain"}, {"mesh", 0}, {"translation", {0, 0, 7}}});
   const Scene scene = load(r.bytes());
-  const TriangleMesh skinned = scene.subtreeGeometry(scene.findNode("Root"));
+  const TriangleMesh skinned = scene.objectGeometry(scene.findNode("Root"));
   ASSERT_EQ(skinned.positions.size(), 6u);
   // Vertex 0 of the skinned node has no weight: Root * translate(100, 0, 0), in Root's space.
   expectNear(skinned.positions[skinned.indices[0]], {100, 0, 0});
@@ -175,7 +175,7 @@ TEST(MorphTargets, TheNodesWeightsOverrideTheMeshs) {
   r.doc["meshes"][0]["weights"] = {0.5};
   {
     const Scene scene = load(r.bytes());
-    const TriangleMesh object = scene.subtreeGeometry(scene.findNode("Skinned"));
+    const TriangleMesh object = scene.objectGeometry(scene.findNode("Skinned"));
     expectNear(object.positions[object.indices[0]], {0, 0, 0.5});
     expectNear(object.positions[object.indices[1]], {1, 0, 0});
   }

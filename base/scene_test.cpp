@@ -42,9 +42,39 @@ TEST(Scene, LoadsTreeTransformsAndExtras) {
   const TriangleMesh world = s.worldGeometry();
   ASSERT_EQ(world.triangleCount(), 1u);
   EXPECT_EQ(world.positions[world.indices[1]], glm::vec3(3, 2, 3));
-  // The subtree geometry is in the node's own space: its scale is left out.
-  const TriangleMesh local = s.subtreeGeometry(1);
+  // The object's geometry is in the node's own space: its scale is left out.
+  const TriangleMesh local = s.objectGeometry(1);
   EXPECT_EQ(local.positions[local.indices[1]], glm::vec3(1, 0, 0));
+}
+
+// Parent (an object) -> Child (an object of its own) -> Grandchild, and Parent -> Plain: the
+// parent's object leaves out the child's subtree, which the child's own field carries.
+TEST(Scene, AnObjectLeavesOutDescendantsThatAreObjectsOfTheirOwn) {
+  std::string json = triangleGltf("");
+  const std::string nodes =
+      R"("nodes":[{"name":"Parent","mesh":0,"children":[1,3],"extras":{"aodecal":{"height":1}}},
+      {"name":"Child","mesh":0,"translation":[0,0,2],"children":[2],"extras":{"aofield":{}}},
+      {"name":"Grandchild","mesh":0,"translation":[0,0,1]},
+      {"name":"Plain","mesh":0,"translation":[3,0,0]}],)";
+  const size_t begin = json.find("\"nodes\":[{");
+  const size_t end = json.find("\"meshes\":");
+  ASSERT_NE(begin, std::string::npos);
+  json.replace(begin, end - begin, nodes);
+  const Scene s = fromJson(json);
+  ASSERT_EQ(s.nodes().size(), 4u);
+  EXPECT_TRUE(s.nodes()[0].isObject() && s.nodes()[1].isObject());
+  EXPECT_FALSE(s.nodes()[2].isObject() || s.nodes()[3].isObject());
+  EXPECT_EQ(s.objectGeometry(0).triangleCount(), 2u);  // Parent and Plain
+  EXPECT_EQ(s.objectGeometry(1).triangleCount(), 2u);  // Child and Grandchild
+  const Box parent = s.objectGeometry(0).bounds();
+  EXPECT_EQ(parent.max.z, 0.0);  // nothing of the child (z >= 2) is in it
+  EXPECT_EQ(parent.max.x, 3.0 + 1.0);
+  EXPECT_TRUE(s.isInObject(0, 0));
+  EXPECT_TRUE(s.isInObject(3, 0));
+  EXPECT_FALSE(s.isInObject(1, 0));
+  EXPECT_FALSE(s.isInObject(2, 0));
+  EXPECT_TRUE(s.isInObject(2, 1));
+  EXPECT_FALSE(s.isInObject(0, 1));
 }
 
 TEST(Scene, ExtrasAsJsonString) {

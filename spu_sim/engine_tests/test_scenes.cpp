@@ -116,7 +116,7 @@ apply::FieldInstance sphereConeField(const Scene& scene, const std::string& node
   f.bytes = f.rgba8.texels.size();
   f.isSelf.assign(scene.nodes().size(), 0);
   for (std::size_t i = 0; i < scene.nodes().size(); ++i)
-    f.isSelf[i] = scene.isInSubtree(static_cast<int>(i), f.nodeIndex);
+    f.isSelf[i] = scene.isInObject(static_cast<int>(i), f.nodeIndex);
   return f;
 }
 

@@ -84,6 +84,27 @@ class DecalCli(unittest.TestCase):
                 with open(self.path("out/" + name), "rb") as a, open(self.path(other + "/" + name), "rb") as b:
                     self.assertEqual(a.read(), b.read(), other + "/" + name)
 
+    def test_a_child_with_a_field_of_its_own_is_not_in_the_decal(self):
+        decal = {"res": [64, 32], "plane": [0, 1, 0, 0], "height": 0.3}
+        alone = self.bake(self.scene(decal_scene(decal), "alone.gltf"), self.path("alone"))
+        doc = decal_scene(decal)
+        pos, idx = slab(hx=0.1, h=0.2, hz=0.1)
+        doc = gw.document([{"name": "Mat", "pos": slab()[0], "idx": slab()[1], "extras": {"aodecal": decal},
+                            "node": {"children": [1]}},
+                           {"name": "Cup", "pos": pos, "idx": idx, "extras": {"aofield": {"res": [4, 4, 4]}},
+                            "node": {"translation": [0.3, 0.08, 0.0]}}])
+        doc["scenes"][0]["nodes"] = [0]
+        both = self.bake(self.scene(doc, "both.gltf"), self.path("both"))
+        kinds = {e["node"]: e["kind"] for e in both["objects"]}
+        self.assertEqual(kinds, {"Mat": "decal", "Cup": "field"})
+        # the cup's occlusion is in its field only: the mat's decal is the mat's alone
+        for name in ("Mat.aodecal", "Mat.aodecal.exr"):
+            with open(self.path("alone/" + name), "rb") as a, open(self.path("both/" + name), "rb") as b:
+                self.assertEqual(a.read(), b.read(), name)
+        (cup,) = [e for e in both["objects"] if e["node"] == "Cup"]
+        self.assertEqual(cup["triangles"], 12)
+        self.assertEqual(len(alone["objects"]), 1)
+
     def test_default_res_follows_the_footprint(self):
         scene = self.scene(decal_scene({"plane": "auto", "height": 0.3}))
         (entry,) = self.bake(scene, self.path("out"))["objects"]

@@ -20,7 +20,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (i >= world.positions.size()) __builtin_trap();  // the loader promised valid indices
     (void)scene.worldBounds();
     for (size_t i = 0; i < scene.nodes().size() && i < 64; ++i) {
-      const aof::TriangleMesh sub = scene.subtreeGeometry(static_cast<int>(i));
+      const aof::TriangleMesh sub = scene.objectGeometry(static_cast<int>(i));
       (void)sub.bounds();
       (void)scene.isInSubtree(static_cast<int>(i), 0);
     }
