@@ -84,17 +84,48 @@ Geometry geometryOf(const HeightField& h, const DecalFrame& f) {
   return g;
 }
 
-// Marks the layers whose point lies inside the object's column at the texel centre.
-uint8_t interiorBits(const HeightField& h, const Geometry& g, double px, double py) {
-  const int ix = std::clamp(static_cast<int>(px / g.dx), 0, h.res.x - 1);
-  const int iy = std::clamp(static_cast<int>(py / g.dy), 0, h.res.y - 1);
-  const size_t i = h.index(ix, iy);
+// The height-map columns that decal texel (tx, ty)'s centre lies in: one, or the two (four)
+// that meet where the centre falls exactly on a boundary between them, as every centre does
+// when the height map is an even multiple of the decal's resolution.  Judged from one of them,
+// float rounding would pick the side and a symmetric object would bake lopsided; the texel is
+// the mean over them.  Found in integers, so no rounding enters.
+struct Columns {
+  int count = 0;
+  size_t index[4];
+};
+
+Columns columnsAt(const HeightField& h, glm::ivec2 res, int tx, int ty) {
+  auto span = [](int t, int decalRes, int heightRes, int range[2]) {
+    // The centre, in height-map texels: (t + 1/2) heightRes / decalRes.
+    const long num = (2L * t + 1) * heightRes, den = 2L * decalRes;
+    const long q = num / den;
+    range[0] = static_cast<int>(std::clamp(num % den == 0 ? q - 1 : q, 0L, heightRes - 1L));
+    range[1] = static_cast<int>(std::clamp(q, 0L, heightRes - 1L));
+  };
+  int x[2], y[2];
+  span(tx, res.x, h.res.x, x);
+  span(ty, res.y, h.res.y, y);
+  Columns c;
+  for (int iy = y[0]; iy <= y[1]; ++iy)
+    for (int ix = x[0]; ix <= x[1]; ++ix) c.index[c.count++] = h.index(ix, iy);
+  return c;
+}
+
+// Marks the layers whose point lies inside the object's column `i`.
+uint8_t interiorBits(const HeightField& h, size_t i) {
   uint8_t bits = 0;
   if (!h.covered[i]) return 0;
   for (int k = 0; k < kDecalLayers; ++k) {
     const double w = kDecalLayerHeight[k];
     if (h.bottom[i] <= w && w <= h.top[i]) bits |= 1u << k;
   }
+  return bits;
+}
+
+// A texel's layers are interior where they are inside every column its centre lies in.
+uint8_t interiorBits(const HeightField& h, const Columns& c) {
+  uint8_t bits = 0xF;
+  for (int j = 0; j < c.count; ++j) bits &= interiorBits(h, c.index[j]);
   return bits;
 }
 
@@ -110,17 +141,14 @@ DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, 
   if (!(g.coveredMax.x > g.coveredMin.x)) return out;  // nothing drawn: nothing occludes
   const double step = std::min(g.dx, g.dy);
   forEachRow(res.y, threads, [&](int ty) {
-    std::vector<Interval> floating[kDecalLayers];
+    std::vector<Interval> marched[kDecalLayers], floating[kDecalLayers];
     for (int tx = 0; tx < res.x; ++tx) {
       const double px = (tx + 0.5) / res.x * g.lengthU, py = (ty + 0.5) / res.y * g.lengthV;
       const size_t texel = static_cast<size_t>(ty) * res.x + tx;
-      const uint8_t interior = interiorBits(h, g, px, py);
+      const Columns columns = columnsAt(h, res, tx, ty);
+      const uint8_t interior = interiorBits(h, columns);
       out.interior[texel] = interior;
-      // An overhang straight above the point covers the zenith.
-      const int ox = std::clamp(static_cast<int>(px / g.dx), 0, h.res.x - 1),
-                oy = std::clamp(static_cast<int>(py / g.dy), 0, h.res.y - 1);
-      const size_t own = h.index(ox, oy);
-      double sum[kDecalLayers] = {0, 0, 0, 0};
+      double sum[4][kDecalLayers] = {};  // per column the centre lies in
       const double jitter = texelJitter(tx, ty);
       for (int a = 0; a < azimuths; ++a) {
         const double phi = 2.0 * std::numbers::pi * (a + jitter) / azimuths;
@@ -141,13 +169,7 @@ DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, 
           r1 = std::min(r1, a1);
         }
         double grounded[kDecalLayers] = {0, 0, 0, 0};
-        for (auto& f : floating) f.clear();
-        if (h.covered[own])
-          for (int k = 0; k < kDecalLayers; ++k)
-            if (h.bottom[own] > kDecalLayerHeight[k])
-              floating[k].push_back(
-                  {(h.bottom[own] - kDecalLayerHeight[k]) * g.height / (0.5 * step),
-                   std::numeric_limits<double>::infinity()});
+        for (auto& f : marched) f.clear();
         for (long m = std::max(1L, static_cast<long>(std::ceil(r0 / step))); m * step <= r1; ++m) {
           const double r = m * step;
           const double qx = px + r * cx, qy = py + r * cy;
@@ -162,14 +184,28 @@ DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, 
             if (bottom <= z)
               grounded[k] = std::max(grounded[k], (top - z) / r);
             else
-              floating[k].push_back({(bottom - z) / r, (top - z) / r});
+              marched[k].push_back({(bottom - z) / r, (top - z) / r});
           }
         }
-        for (int k = 0; k < kDecalLayers; ++k) sum[k] += azimuthOcclusion(grounded[k], floating[k]);
+        for (int j = 0; j < columns.count; ++j) {
+          // An overhang straight above the point covers the zenith.
+          const size_t own = columns.index[j];
+          for (int k = 0; k < kDecalLayers; ++k) {
+            floating[k] = marched[k];
+            if (h.covered[own] && h.bottom[own] > kDecalLayerHeight[k])
+              floating[k].push_back(
+                  {(h.bottom[own] - kDecalLayerHeight[k]) * g.height / (0.5 * step),
+                   std::numeric_limits<double>::infinity()});
+            sum[j][k] += azimuthOcclusion(grounded[k], floating[k]);
+          }
+        }
       }
-      for (int k = 0; k < kDecalLayers; ++k)
-        out.occlusion[texel][k] =
-            (interior >> k) & 1 ? 1.0f : static_cast<float>(sum[k] / azimuths);
+      for (int k = 0; k < kDecalLayers; ++k) {
+        double mean = 0.0;
+        for (int j = 0; j < columns.count; ++j)
+          mean += (interiorBits(h, columns.index[j]) >> k) & 1 ? 1.0 : sum[j][k] / azimuths;
+        out.occlusion[texel][k] = static_cast<float>(mean / columns.count);
+      }
     }
   });
   return out;
@@ -191,11 +227,16 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
     for (int tx = 0; tx < res.x; ++tx) {
       const double s = (tx + 0.5) / res.x, t = (ty + 0.5) / res.y;
       const size_t texel = static_cast<size_t>(ty) * res.x + tx;
-      const uint8_t interior = interiorBits(h, g, s * g.lengthU, t * g.lengthV);
+      const Columns columns = columnsAt(h, res, tx, ty);
+      const uint8_t interior = interiorBits(h, columns);
       out.interior[texel] = interior;
+      int inside[kDecalLayers] = {0, 0, 0, 0};  // of the columns the centre lies in
+      for (int j = 0; j < columns.count; ++j)
+        for (int k = 0; k < kDecalLayers; ++k)
+          inside[k] += (interiorBits(h, columns.index[j]) >> k) & 1;
       const double jitter = texelJitter(tx, ty);
       for (int k = 0; k < kDecalLayers; ++k) {
-        if ((interior >> k) & 1) {
+        if (inside[k] == columns.count) {
           out.occlusion[texel][k] = 1.0f;
           continue;
         }
@@ -213,7 +254,9 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
                               std::numeric_limits<float>::infinity()))
               ++hits;
           }
-        out.occlusion[texel][k] = static_cast<float>(static_cast<double>(hits) / (side * side));
+        const double seen = static_cast<double>(hits) / (side * side);
+        out.occlusion[texel][k] =
+            static_cast<float>((inside[k] + (columns.count - inside[k]) * seen) / columns.count);
       }
     }
   });

@@ -15,8 +15,10 @@
 #include "apply/engine.h"
 #include "apply/field_eval.h"
 #include "bake_gl/bake_scene.h"
+#include "base/decal.h"
 #include "base/error.h"
 #include "base/field.h"
+#include "base/test_gltf.h"
 #include "gbuffer/gbuffer_renderer.h"
 
 namespace aof {
@@ -324,6 +326,119 @@ TEST(StabilityBake, WorldScalesFromMilliToTenThousand) {
   for (const auto& [s, e] : errors) {
     EXPECT_LT(e, 0.02) << "scale " << s;
     EXPECT_LT(std::abs(e - atOne), 0.003) << "scale " << s << " differs from scale 1";
+  }
+}
+
+// A slab (2hx x h x 2hz, base on y = 0) with the decal `decal`, its node at `x` along X.
+std::vector<unsigned char> decalSlabGlb(double x, float hx, const test_gltf::json& decal) {
+  const float h = 0.08f, hz = 0.4f;
+  std::vector<float> pos;
+  for (float z : {-hz, hz})
+    for (float y : {0.0f, h})
+      for (float px : {-hx, hx}) pos.insert(pos.end(), {px, y, z});
+  const std::vector<uint16_t> quads = {0, 2, 6, 4, 1, 5, 7, 3, 0, 4, 5, 1,
+                                       2, 3, 7, 6, 0, 1, 3, 2, 4, 6, 7, 5};
+  std::vector<uint16_t> idx;
+  for (size_t q = 0; q < quads.size(); q += 4)
+    idx.insert(idx.end(),
+               {quads[q], quads[q + 1], quads[q + 2], quads[q], quads[q + 2], quads[q + 3]});
+  using test_gltf::json;
+  std::vector<unsigned char> bin;
+  json views = json::array();
+  test_gltf::appendView(bin, views, pos.data(), pos.size() * sizeof(float));
+  test_gltf::appendView(bin, views, idx.data(), idx.size() * sizeof(uint16_t));
+  const json doc = {
+      {"asset", {{"version", "2.0"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes",
+       {{{"name", "Mat"},
+         {"mesh", 0},
+         {"translation", {x, 0.0, 0.0}},
+         {"extras", {{"aodecal", decal}}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+      {"accessors",
+       {{{"bufferView", 0},
+         {"componentType", 5126},
+         {"count", 8},
+         {"type", "VEC3"},
+         {"min", {-hx, 0, -hz}},
+         {"max", {hx, h, hz}}},
+        {{"bufferView", 1}, {"componentType", 5123}, {"count", idx.size()}, {"type", "SCALAR"}}}},
+      {"bufferViews", views},
+      {"buffers", {{{"byteLength", bin.size()}}}}};
+  return test_gltf::glb(doc, bin);
+}
+
+// Moving an object, or one of its faces, by a tenth of a millimetre changes its decal by as
+// little.  With texel centres exactly on height-map texel
+// boundaries (an even oversample), float rounding chose the column and the result jumped
+// by up to 0.12.
+TEST(StabilityBake, ADecalBarelyChangesWhenItsObjectMovesATenthOfAMillimetre) {
+  for (const char* method : {"heightfield", "raycast"}) {
+    std::vector<DecalImage> images;
+    const std::pair<double, float> cases[] = {{0.0, 0.6f},    {1e-4, 0.6f},   {0.37, 0.6f},
+                                              {0.0, 0.6001f}, {0.0, 0.5999f}, {0.0, 0.60001f}};
+    for (const auto& [x, hx] : cases) {
+      const Scene scene = test_gltf::load(
+          decalSlabGlb(x, hx, {{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}));
+      const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                        ("aof_stability_decal_shift_" + std::string(method));
+      std::filesystem::remove_all(dir);
+      bake::BakeOptions o;
+      o.outDir = dir;
+      o.backend = gl::Backend::Egl;
+      o.decalMethod = *bake::parseDecalMethod(method);
+      bake::bakeScene(scene, o);
+      images.push_back(readDecalExr(dir / "Mat.aodecal.exr"));
+      std::filesystem::remove_all(dir);
+    }
+    for (size_t k = 1; k < images.size(); ++k) {
+      ASSERT_EQ(images[k].layers.size(), images[0].layers.size());
+      double worst = 0;
+      for (size_t i = 0; i < images[0].layers.size(); ++i)
+        for (int c = 0; c < 4; ++c)
+          worst =
+              std::max(worst, double(std::abs(images[k].layers[i][c] - images[0].layers[i][c])));
+      std::printf("%s: shift %zu: largest change %.4f\n", method, k, worst);
+      EXPECT_LT(worst, 0.02) << method << " shift " << k;
+    }
+  }
+}
+
+// A slab symmetric about its centre gives a decal symmetric about the rectangle's centre,
+// even where texel centres fall exactly on the slab's edges (res 9 x 7, padding 0.3: the
+// edges lie at 1.5 texels from each side), on every method.
+TEST(StabilityBake, ASymmetricObjectGivesASymmetricDecal) {
+  for (const char* method : {"heightfield", "raycast"}) {
+    for (const test_gltf::json& decal :
+         {test_gltf::json{
+              {"res", {9, 7}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}, {"padding", 0.3}},
+          test_gltf::json{{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}}) {
+      const Scene scene = test_gltf::load(decalSlabGlb(0.0, 0.6f, decal));
+      const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                        ("aof_stability_decal_sym_" + std::string(method));
+      std::filesystem::remove_all(dir);
+      bake::BakeOptions o;
+      o.outDir = dir;
+      o.backend = gl::Backend::Egl;
+      o.decalMethod = *bake::parseDecalMethod(method);
+      bake::bakeScene(scene, o);
+      const DecalImage d = readDecalExr(dir / "Mat.aodecal.exr");
+      std::filesystem::remove_all(dir);
+      double worst = 0;
+      for (int y = 0; y < d.res.y; ++y)
+        for (int x = 0; x < d.res.x; ++x)
+          for (int c = 0; c < 4; ++c) {
+            const float a = d.layers[d.index(x, y)][c];
+            worst = std::max({worst, double(std::abs(a - d.layers[d.index(d.res.x - 1 - x, y)][c])),
+                              double(std::abs(a - d.layers[d.index(x, d.res.y - 1 - y)][c]))});
+          }
+      std::printf("%s %dx%d: largest asymmetry %.4f\n", method, d.res.x, d.res.y, worst);
+      // The ray pattern turns with each texel: mirrored texels differ by its noise.
+      EXPECT_LT(worst, std::string(method) == "raycast" ? 0.06 : 0.02)
+          << method << " " << decal.dump();
+    }
   }
 }
 
