@@ -15,6 +15,10 @@ int placedNode(const Scene& scene, const ManifestEntry& e, const std::filesystem
   if (node < 0) throw Error(mismatch + "the scene has no node '" + e.node + "'");
   if (!scene.nodes()[node].inScene)
     throw Error(mismatch + "node '" + e.node + "' is not in the default scene");
+  if (!isInvertible(scene.nodes()[node].world))
+    throw Error(scene.displayName() + ": node '" + e.node +
+                "' has a singular world transform (a zero scale, or axes that coincide): its " +
+                e.kind + " cannot be placed");
   if (!e.geometryHash.empty() && geometryHash(scene.objectGeometry(node)) != e.geometryHash)
     throw Error(mismatch + "node '" + e.node + "' has other geometry than its " + e.kind +
                 " was baked from (rebake)");

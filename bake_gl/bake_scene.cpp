@@ -118,6 +118,9 @@ std::vector<ObjectPlan> planBake(const Scene& scene, const BakeOptions& options)
     p.name = node.name;
     p.geometry = scene.objectGeometry(n);
     if (p.geometry.empty()) throw Error(where + " has no triangle geometry to bake");
+    if (!isInvertible(node.world))
+      throw Error(where +
+                  ": its world transform is singular (a zero scale, or axes that coincide)");
     const Box bounds = p.geometry.bounds();
     const double extent = std::max({bounds.size().x, bounds.size().y, bounds.size().z});
     if (!(extent > 0.0) || !std::isfinite(extent))

@@ -82,6 +82,8 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
   p.name = n.name;
   p.objectGeometry = scene.objectGeometry(node);
   if (p.objectGeometry.empty()) throw Error(where + " has no triangle geometry to bake");
+  if (!isInvertible(n.world))
+    throw Error(where + ": its world transform is singular (a zero scale, or axes that coincide)");
   p.worldGeometry.append(p.objectGeometry, n.world);
   p.geometryHash = geometryHash(p.objectGeometry);
   const Box wb = p.worldGeometry.bounds();

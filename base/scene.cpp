@@ -994,6 +994,12 @@ void Scene::appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transf
     out.append(meshes_[n.mesh].geometry, transform * instance);
 }
 
+bool isInvertible(const glm::dmat4& m) {
+  const glm::dmat3 a(m);
+  const double scale = glm::length(a[0]) * glm::length(a[1]) * glm::length(a[2]);
+  return scale > 0.0 && std::abs(glm::determinant(a)) > 1e-9 * scale;
+}
+
 TriangleMesh Scene::objectGeometry(int root) const {
   TriangleMesh out;
   std::function<void(int, const glm::dmat4&)> walk = [&](int i, const glm::dmat4& toRoot) {

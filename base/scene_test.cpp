@@ -1,6 +1,7 @@
 #include "base/scene.h"
 
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 #include <nlohmann/json.hpp>
 
 #include "base/error.h"
@@ -75,6 +76,15 @@ TEST(Scene, AnObjectLeavesOutDescendantsThatAreObjectsOfTheirOwn) {
   EXPECT_FALSE(s.isInObject(2, 0));
   EXPECT_TRUE(s.isInObject(2, 1));
   EXPECT_FALSE(s.isInObject(0, 1));
+}
+
+TEST(Scene, InvertibleTransforms) {
+  EXPECT_TRUE(isInvertible(glm::dmat4(1.0)));
+  EXPECT_TRUE(isInvertible(glm::scale(glm::dmat4(1.0), glm::dvec3(1e-6, 1e6, -1))));
+  EXPECT_FALSE(isInvertible(glm::scale(glm::dmat4(1.0), glm::dvec3(0, 1, 1))));
+  glm::dmat4 coincide(1.0);
+  coincide[1] = glm::dvec4(1, 1e-12, 0, 0);  // the Y axis on top of X
+  EXPECT_FALSE(isInvertible(coincide));
 }
 
 TEST(Scene, ExtrasAsJsonString) {

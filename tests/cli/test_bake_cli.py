@@ -173,6 +173,21 @@ class BakeCli(unittest.TestCase):
         doc["scenes"][0]["nodes"].append(len(doc["nodes"]) - 1)
         self.refuse(self.scene(doc), expect="'Empty' has no triangle geometry")
 
+    def test_singular_node_transform(self):
+        doc = gw.sphere_scene()
+        doc["nodes"][0]["scale"] = [1, 0, 1]
+        self.refuse(self.scene(doc), expect="'Sphere': its world transform is singular")
+        # a field baked before its node was flattened is refused by the apply, naming it
+        good, flat = self.scene(gw.sphere_scene(), "good.gltf"), self.scene(doc, "flat.gltf")
+        out = os.path.join(self.dir, "f")
+        self.assertEqual(run("bake", good, "-o", out, "--cube", "16", "--quiet").returncode, 0)
+        g = os.path.join(self.dir, "g.exr")
+        self.assertEqual(run("gbuffer", good, "--camera", "eye=0,4,6;target=0,0.5,0;up=0,1,0;fov=50", "--size",
+                             "32x18", "-o", g).returncode, 0)
+        r = run("apply", flat, "--gbuffer", g, "--fields", out, "-o", os.path.join(self.dir, "ao.exr"))
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("node 'Sphere' has a singular world transform", r.stderr)
+
     def test_unknown_object(self):
         self.refuse(self.scene(gw.sphere_scene()), "--object", "Nope", expect="no node named 'Nope'")
 

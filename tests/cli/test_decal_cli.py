@@ -168,6 +168,11 @@ class DecalCli(unittest.TestCase):
         doc["nodes"][0]["extras"]["aofield"] = {"res": [4, 4, 4]}
         self.refused(doc, "both extras.aofield and extras.aodecal")
 
+    def test_singular_node_transform(self):
+        doc = decal_scene({"res": [32, 32], "plane": [0, 1, 0, 0], "height": 0.3})
+        doc["nodes"][0]["scale"] = [0, 1, 1]
+        self.refused(doc, "node 'Mat' (aodecal): its world transform is singular")
+
     def test_bad_decal_options(self):
         scene = self.scene(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3}))
         for flags in (["--decal-method", "magic"], ["--decal-interior", "maybe"], ["--decal-azimuths", "1"],
