@@ -95,7 +95,8 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--res", args->res, "Voxel resolution X,Y,Z (overrides extras.aofield.res)");
   c->add_option("--cube", args->cube, "Cubemap face size in texels (default 32)");
   c->add_option("--padding", args->padding,
-                "Box margin on every side, object units (overrides extras)");
+                "Field box margin on every side, object units (overrides extras.aofield.padding; "
+                "decals keep extras.aodecal.padding)");
   c->add_option("--gl", args->gl, "GL backend: auto, egl or osmesa")->capture_default_str();
   c->add_option("--threads", args->threads, "Worker threads, each with its own GL context")
       ->capture_default_str();
@@ -142,11 +143,16 @@ Action addBakeCommand(CLI::App& app) {
   return [args, c]() {
     const bool explicitGl = c->count("--gl") > 0 || c->count("--threads") > 0;
     if (!args->merge.empty()) {
-      if (!args->scene.empty() || !args->server.empty() || !args->shard.empty() ||
-          !args->objects.empty() || !args->res.empty() || args->cube || args->padding ||
-          explicitGl || c->count("--method") || c->count("--boundary") || c->count("--refine"))
+      if (!args->scene.empty())
         throw Error(
             "--merge joins finished shard directories; it takes no scene and no bake options");
+      for (const CLI::Option* o : c->get_options()) {
+        const std::string name = o->get_name();
+        if (o->count() > 0 && name != "--merge" && name != "--output" && name != "--json" &&
+            name != "--quiet")
+          throw Error("--merge joins finished shard directories; " + name +
+                      " is a bake option and does not go with it");
+      }
       const server::MergeSummary m = server::mergeShards(
           std::vector<std::filesystem::path>(args->merge.begin(), args->merge.end()), args->out);
       if (args->json)

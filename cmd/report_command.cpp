@@ -24,7 +24,9 @@ Action addReportCommand(CLI::App& app) {
   c->add_option("--size", a->size, "Image size for every camera")->capture_default_str();
   c->add_option("--rays", a->rays, "Truth rays per pixel")->capture_default_str();
   c->add_option("--gl", a->gl, "GL backend: auto, egl or osmesa")->capture_default_str();
-  c->add_flag("--quick", a->quick, "One bake configuration and one camera (smoke checks)");
+  c->add_flag(
+      "--quick", a->quick,
+      "Three small bakes (cube 16: raster fade and max, raycast) and one camera (smoke checks)");
   return [a]() {
     report::ReportOptions o;
     o.outDir = a->out;

@@ -143,6 +143,13 @@ class Shards(unittest.TestCase):
         r = run("bake", self.scene, "--merge", self.whole, "-o", os.path.join(self.dir, "x"))
         self.assertIn("--merge", r.stderr)
         self.assertNotEqual(r.returncode, 0)
+        # every bake option is refused by name with --merge: it would be silently ignored
+        for option in (["--lod-error", "2"], ["--decal-res", "8,8"], ["--decal-rays", "64"], ["--padding", "1"],
+                       ["--threads", "2"], ["--token-file", "t"]):
+            r = run("bake", "--merge", self.whole, "-o", os.path.join(self.dir, "x"), *option)
+            self.assertNotEqual(r.returncode, 0)
+            self.assertIn(option[0] + " is a bake option", r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.dir, "x")))
 
 
 if __name__ == "__main__":
