@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "bake_gl/decal_occlusion.h"
 #include "bake_gl/progress.h"
 #include "base/atomic_file.h"
 #include "base/error.h"
@@ -206,7 +207,7 @@ nlohmann::json decalSettingsJson(const DecalPlan& p, const DecalBakeRequest& r) 
           {"boundary", toString(r.boundary)},
           {"fill_interior", r.fillInterior},
           {"azimuths", r.method == DecalMethod::HeightField ? r.azimuths : 0},
-          {"rays", r.method == DecalMethod::Raycast ? r.rays : 0},
+          {"rays", r.method == DecalMethod::Raycast ? stratifiedRayCount(r.rays) : 0},
           {"oversample", r.oversample}};
 }
 

@@ -129,7 +129,15 @@ uint8_t interiorBits(const HeightField& h, const Columns& c) {
   return bits;
 }
 
+int stratifiedSide(int raysPerPoint) {
+  return std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(raysPerPoint)))));
+}
+
 }  // namespace
+
+int stratifiedRayCount(int raysPerPoint) {
+  return stratifiedSide(raysPerPoint) * stratifiedSide(raysPerPoint);
+}
 
 DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, glm::ivec2 res,
                                  int azimuths, int threads) {
@@ -216,8 +224,7 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
   const Geometry g = geometryOf(h, frame);
   const raytrace::RayScene rays(world);
   const glm::dvec3 T = frame.u / g.lengthU, V = frame.v / g.lengthV, N = frame.n / g.height;
-  const int side =
-      std::max(1, static_cast<int>(std::lround(std::sqrt(static_cast<double>(raysPerPoint)))));
+  const int side = stratifiedSide(raysPerPoint);
   const double scale = std::max({g.lengthU, g.lengthV, g.height});
   DecalLayers out;
   out.res = res;

@@ -26,8 +26,13 @@ struct DecalLayers {
 DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& worldFrame, glm::ivec2 res,
                                  int azimuths, int threads);
 
+// The rays traceDecalRays casts per texel and layer for `raysPerPoint` asked: a side x side
+// stratified pattern, side = round(sqrt(raysPerPoint)).
+int stratifiedRayCount(int raysPerPoint);
+
 // The same quantity from Embree rays against the object itself (stratified cosine-weighted
-// directions): no column assumption, for measuring the integration's error.  The interior
+// directions, stratifiedRayCount of them): no column assumption, for measuring the
+// integration's error.  The interior
 // bits come from the height field, so both methods classify texels alike.
 DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h,
                            const DecalFrame& worldFrame, glm::ivec2 res, int raysPerPoint,

@@ -96,14 +96,23 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
   p.height = *spec.height;
   if (!(p.height > 0.0) || !std::isfinite(p.height))
     throw Error(where + ": height " + describe(p.height) + " must be a positive number");
+  // Layer heights below float precision at the object's scale would be placed by rounding.
+  if (p.height < 1e-4 * extent)
+    throw Error(where + ": height " + describe(p.height) + " is too small for the object's size " +
+                describe(extent) + " (at least 1e-4 of it)");
   const double touch = 0.1 * p.height;  // how far above the plane the object's lowest point may be
 
   if (spec.plane) {
-    const glm::dvec3 normal(*spec.plane);
-    const double len = glm::length(normal);
-    if (!(len > 0.0) || !std::isfinite(len))
-      throw Error(where + ": the plane's normal [nx, ny, nz] is zero");
-    p.plane = *spec.plane / len;
+    const glm::dvec4 plane = *spec.plane;
+    for (int k = 0; k < 4; ++k)
+      if (!std::isfinite(plane[k])) throw Error(where + ": the plane holds a non-finite number");
+    // Scaled by its largest component first, so that [1e300, 0, 0, d] does not overflow.
+    const double largest = std::max({std::abs(plane.x), std::abs(plane.y), std::abs(plane.z)});
+    if (!(largest > 0.0)) throw Error(where + ": the plane's normal [nx, ny, nz] is zero");
+    const glm::dvec3 normal = glm::dvec3(plane) / largest;
+    p.plane = glm::dvec4(normal / glm::length(normal), plane.w / largest / glm::length(normal));
+    if (!std::isfinite(p.plane.w))
+      throw Error(where + ": the plane's d is too large for its normal");
   } else {
     p.autoPlane = true;
     p.plane = autoDecalPlane(scene, node, p.worldGeometry, touch);
@@ -115,6 +124,10 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
     lowest = std::min(lowest, dist);
     highest = std::max(highest, dist);
   }
+  if (!(highest > 0.0) && highest >= -touch)
+    throw Error(where +
+                ": the object lies flat in its plane (nothing of it rises above the "
+                "plane to occlude)");
   if (!(highest > 0.0))
     throw Error(
         where +

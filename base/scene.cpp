@@ -826,8 +826,19 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     if (!gn.extras_json_string.empty()) {
       json extras = json::parse(gn.extras_json_string, nullptr, false);
       const std::string where = label + " extras";
+      // A misspelt member would otherwise be dropped without a word and its default used.
+      const auto onlyMembers = [&](const json& spec, const std::string& what,
+                                   std::initializer_list<const char*> known) {
+        std::string list;
+        for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
+        for (const auto& [key, value] : spec.items())
+          if (std::find_if(known.begin(), known.end(), [&](const char* k) { return key == k; }) ==
+              known.end())
+            L.fail(where + "." + what + " has no member '" + key + "' (it takes " + list + ")");
+      };
       if (auto f = extrasEntry(extras, "aofield")) {
         if (!f->is_object()) L.fail(where + ".aofield must be an object");
+        onlyMembers(*f, "aofield", {"res", "padding"});
         FieldSpec spec;
         spec.res = intVector<3>(*f, "res", where + ".aofield", L);
         spec.padding = number(*f, "padding", where + ".aofield", L);
@@ -835,6 +846,7 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
       }
       if (auto d = extrasEntry(extras, "aodecal")) {
         if (!d->is_object()) L.fail(where + ".aodecal must be an object");
+        onlyMembers(*d, "aodecal", {"res", "plane", "height", "padding"});
         DecalSpec spec;
         spec.res = intVector<2>(*d, "res", where + ".aodecal", L);
         spec.height = number(*d, "height", where + ".aodecal", L);

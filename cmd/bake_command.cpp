@@ -126,7 +126,8 @@ Action addBakeCommand(CLI::App& app) {
   c->add_option("--decal-azimuths", args->decalAzimuths,
                 "heightfield: azimuth directions per texel")
       ->capture_default_str();
-  c->add_option("--decal-rays", args->decalRays, "raycast: rays per texel and layer")
+  c->add_option("--decal-rays", args->decalRays,
+                "raycast: rays per texel and layer (the nearest square: side x side strata)")
       ->capture_default_str();
   c->add_flag("--quiet", args->quiet, "No progress bar or messages");
   c->add_flag("--json", args->json, "Print a JSON summary on stdout");

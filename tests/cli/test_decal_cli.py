@@ -152,6 +152,9 @@ class DecalCli(unittest.TestCase):
         self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0}), "height")
         self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": -1}), "height")
         self.refused(decal_scene({"res": [64, 64], "plane": "auto"}), "height is required")
+        # below 1e-4 of the object's size (1.2 here) float precision would place the layers
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 1e-5}), "too small for the object's size")
+        self.bake(self.scene(decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 2e-4})), self.path("thin"))
 
     def test_res_out_of_range(self):
         self.refused(decal_scene({"res": [2, 64], "plane": "auto", "height": 0.3}), "out of range")
@@ -162,6 +165,19 @@ class DecalCli(unittest.TestCase):
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 0, 0, 0], "height": 0.3}), "normal")
         self.refused(decal_scene({"res": [64, 64], "plane": "floor", "height": 0.3}), "plane")
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0], "height": 0.3}), "plane")
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 1e-300, 0, 1e300], "height": 0.3}), "too large")
+        # a huge normal is scaled, not overflowed into "zero": [1e300, 0, 0, 0] faces +x (the slab is behind)
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 1e300, 0, 0], "height": 0.3}, y0=0.5),
+                     "does not touch its plane")
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, -1e300, 0, 0], "height": 0.3}), "lies flat")
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, -1, 0, -0.5], "height": 0.3}), "lies behind its plane")
+
+    def test_misspelt_members_are_refused(self):
+        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3, "paddng": 0.1}),
+                     "extras.aodecal has no member 'paddng' (it takes res, plane, height, padding)")
+        doc = decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3})
+        doc["nodes"][1]["extras"] = {"aofield": {"resolution": [4, 4, 4]}}
+        self.refused(doc, "extras.aofield has no member 'resolution'")
 
     def test_field_and_decal_on_one_node(self):
         doc = decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3})
@@ -180,6 +196,15 @@ class DecalCli(unittest.TestCase):
             r = run("bake", scene, "-o", self.path("bad"), "--quiet", *flags)
             self.assertNotEqual(r.returncode, 0, flags)
             self.assertFalse(os.path.exists(self.path("bad")), flags)
+
+    def test_the_manifest_records_the_rays_cast(self):
+        scene = self.scene(decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 0.3}))
+        asked = self.bake(scene, self.path("r200"), "--decal-method", "raycast", "--decal-rays", "200")
+        square = self.bake(scene, self.path("r196"), "--decal-method", "raycast", "--decal-rays", "196")
+        self.assertEqual(asked["objects"][0]["settings"]["rays"], 196)  # 14 x 14 strata
+        self.assertEqual(asked["objects"][0]["settings"]["bake_key"], square["objects"][0]["settings"]["bake_key"])
+        with open(self.path("r200/Mat.aodecal.exr"), "rb") as a, open(self.path("r196/Mat.aodecal.exr"), "rb") as b:
+            self.assertEqual(a.read(), b.read())
 
     def test_damaged_runtime_decal_is_refused_by_apply(self):
         scene = self.scene(decal_scene({"res": [32, 32], "plane": "auto", "height": 0.3}))
