@@ -315,6 +315,18 @@ ManifestEntry writeBakedObject(const Scene& scene, const BakedObject& b, const B
   return e;
 }
 
+std::vector<std::string> decalWarnings(const DecalPlan& plan, const DecalBakeResult& baked) {
+  std::vector<std::string> warnings = plan.warnings;
+  float most = 0.0f;
+  for (const glm::vec4& t : baked.image.layers) most = std::max({most, t.x, t.y, t.z, t.w});
+  if (!(most >= 0.5f / 255.0f))
+    warnings.push_back("node '" + plan.name +
+                       "' (aodecal): the decal is empty (no texel darker than 1/510): at its "
+                       "resolution nothing of the object occludes the plane (check its height, "
+                       "res and padding against the object's size)");
+  return warnings;
+}
+
 nlohmann::json BakeSummary::toJson() const {
   nlohmann::json objects = nlohmann::json::array();
   for (const ManifestEntry& e : entries)
@@ -327,7 +339,8 @@ nlohmann::json BakeSummary::toJson() const {
           {"decal_texels", decalTexels},
           {"seconds", seconds},
           {"voxels_per_second", seconds > 0 ? voxels / seconds : 0.0},
-          {"gl", glDescription}};
+          {"gl", glDescription},
+          {"warnings", warnings}};
 }
 
 BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
@@ -368,6 +381,8 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
     manifest.entries.push_back(
         writeBakedDecal(scene, decals[i], bakedDecals[i], options, out.staging()));
     summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
+    for (std::string& w : decalWarnings(decals[i], bakedDecals[i]))
+      summary.warnings.push_back(std::move(w));
   }
   manifest.write(out.staging() / "manifest.json");
   out.commit("manifest.json");

@@ -104,6 +104,7 @@ struct BakeSummary {
   size_t decalTexels = 0;
   double seconds = 0.0;
   std::string glDescription;
+  std::vector<std::string> warnings;  // baked, but perhaps not as the user meant
   nlohmann::json toJson() const;
 };
 
@@ -113,5 +114,9 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
                       const nlohmann::json& extraSettings = nlohmann::json::object());
 
 nlohmann::json bakeSettingsJson(const BakeOptions& options);
+
+// What the user should hear about a baked decal: its plan's guesses, and a texture that came
+// out empty.
+std::vector<std::string> decalWarnings(const DecalPlan& plan, const DecalBakeResult& baked);
 
 }  // namespace aof::bake

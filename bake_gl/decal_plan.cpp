@@ -40,8 +40,8 @@ std::optional<double> surfaceBelow(const TriangleMesh& ground, double x, double 
 
 }  // namespace
 
-glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world,
-                          double tolerance) {
+glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world, double tolerance,
+                          bool* onGround) {
   const Box b = world.bounds();
   // The rest of the default scene: what the object can rest on.
   TriangleMesh ground;
@@ -69,7 +69,9 @@ glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& worl
       if (auto y = surfaceBelow(ground, x, z, b.min.y + tolerance))
         level = std::max(level.value_or(*y), *y);
     }
-  const double y = level && *level >= b.min.y - tolerance ? *level : b.min.y;
+  const bool grounded = level && *level >= b.min.y - tolerance;
+  if (onGround) *onGround = grounded;
+  const double y = grounded ? *level : b.min.y;
   return {0.0, 1.0, 0.0, -y};
 }
 
@@ -115,7 +117,14 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
       throw Error(where + ": the plane's d is too large for its normal");
   } else {
     p.autoPlane = true;
-    p.plane = autoDecalPlane(scene, node, p.worldGeometry, touch);
+    bool onGround = false;
+    p.plane = autoDecalPlane(scene, node, p.worldGeometry, touch, &onGround);
+    if (!onGround)
+      p.warnings.push_back(
+          "node '" + n.name +
+          "' (aodecal, plane auto): no upward-facing surface of the scene lies under it within "
+          "0.1 x height of its lowest point; the plane is at its lowest point (set "
+          "extras.aodecal.plane if it rests on something else)");
   }
   const glm::dvec3 N(p.plane);
   double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;

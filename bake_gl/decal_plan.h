@@ -28,8 +28,9 @@ struct DecalPlan {
   double margin = 0.0;  // world units around the object's footprint
   glm::dvec4 plane{0};  // world plane (unit normal, d): n.x + d = 0
   bool autoPlane = false;
-  DecalFrame worldFrame;   // u, v span the rectangle, n = unit normal * height
-  DecalFrame objectFrame;  // the same in the node's space (what the files store)
+  DecalFrame worldFrame;              // u, v span the rectangle, n = unit normal * height
+  DecalFrame objectFrame;             // the same in the node's space (what the files store)
+  std::vector<std::string> warnings;  // what the plan had to guess (to tell the user)
 };
 
 struct DecalOverrides {
@@ -46,7 +47,8 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
 // surface of the rest of the scene under the object's footprint that lies within
 // `tolerance` above the object's lowest point (the ground it rests on or is sunk into), or
 // at that lowest point when nothing is there.
-glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world,
-                          double tolerance);
+// `onGround`, when given, says whether such a surface was found.
+glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world, double tolerance,
+                          bool* onGround = nullptr);
 
 }  // namespace aof::bake

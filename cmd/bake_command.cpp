@@ -74,8 +74,11 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
   out.commit("manifest.json");
   bake::BakeSummary summary;
   summary.entries = manifest.entries;
-  for (const bake::DecalPlan& d : decals)
-    summary.decalTexels += static_cast<size_t>(d.res.x) * d.res.y;
+  for (size_t i = 0; i < decals.size(); ++i) {
+    summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
+    for (std::string& w : bake::decalWarnings(decals[i], bakedDecals[i]))
+      summary.warnings.push_back(std::move(w));
+  }
   summary.voxels = remote.voxels;
   summary.glDescription = remote.glDescription.empty() ? localGl : remote.glDescription;
   return summary;
@@ -254,6 +257,8 @@ Action addBakeCommand(CLI::App& app) {
       summary.seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
+    for (const std::string& w : summary.warnings)
+      std::fprintf(stderr, "aofield bake: warning: %s\n", w.c_str());
     nlohmann::json report = summary.toJson();
     if (!args->server.empty()) {
       report["server"] = args->server;

@@ -197,6 +197,21 @@ class DecalCli(unittest.TestCase):
             self.assertNotEqual(r.returncode, 0, flags)
             self.assertFalse(os.path.exists(self.path("bad")), flags)
 
+    def test_guesses_and_empty_decals_are_warned_of(self):
+        floating = self.scene(decal_scene({"res": [32, 32], "plane": "auto", "height": 0.3}, ground=False), "f.gltf")
+        r = run("bake", floating, "-o", self.path("f"), "--quiet", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("warning: node 'Mat' (aodecal, plane auto): no upward-facing surface", r.stderr)
+        self.assertEqual(len(json.loads(r.stdout)["warnings"]), 1)
+        huge = self.scene(decal_scene({"res": [32, 32], "plane": [0, 1, 0, 0], "height": 1e4}), "h.gltf")
+        r = run("bake", huge, "-o", self.path("h"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("warning: node 'Mat' (aodecal): the decal is empty", r.stderr)
+        grounded = self.scene(decal_scene({"res": [32, 32], "plane": "auto", "height": 0.3}), "g.gltf")
+        r = run("bake", grounded, "-o", self.path("g"), "--quiet", "--json")
+        self.assertEqual((r.returncode, r.stderr), (0, ""))
+        self.assertEqual(json.loads(r.stdout)["warnings"], [])
+
     def test_the_manifest_records_the_rays_cast(self):
         scene = self.scene(decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 0.3}))
         asked = self.bake(scene, self.path("r200"), "--decal-method", "raycast", "--decal-rays", "200")
