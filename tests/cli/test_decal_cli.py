@@ -1,6 +1,7 @@
 """AO decals through the command line: the files a bake writes, the manifest entry, the apply on
 every engine, and every bad-input case refused with a clear error and nothing written."""
 import json
+import math
 import os
 import struct
 import subprocess
@@ -131,6 +132,33 @@ class DecalCli(unittest.TestCase):
         # The decal does darken something: against an image of ones the reference differs.
         r = run("compare", outs["reference"], outs["reference"], "--json", "--below", "0.95")
         self.assertGreater(json.loads(r.stdout)["count"], 50)
+
+    def test_seven_overlapping_decals_on_every_engine(self):
+        # Each decal's decoder difference (Mesa's DXT5 against libsquish's) multiplies in where decals overlap.
+        meshes = []
+        for k in range(7):
+            pos, idx = slab(hx=0.3, h=0.1, hz=0.15)
+            a = 2 * math.pi * k / 7
+            meshes.append({"name": "M%d" % k, "pos": pos, "idx": idx,
+                           "extras": {"aodecal": {"res": [64, 48], "plane": [0, 1, 0, 0], "height": 0.4}},
+                           "node": {"translation": [0.35 * math.cos(a), 0, 0.35 * math.sin(a)]}})
+        gpos, gidx = gw.quad(10.0)
+        meshes.append({"name": "Ground", "pos": gpos, "idx": gidx})
+        scene = self.scene(gw.document(meshes))
+        self.bake(scene, self.path("f"))
+        g = self.path("g.exr")
+        self.assertEqual(run("gbuffer", scene, "--camera", "eye=0,2.5,1.5;target=0,0,0;up=0,1,0;fov=50", "--size",
+                             "320x180", "-o", g).returncode, 0)
+        for engine in ("reference", "gl", "spu"):
+            r = run("apply", scene, "--gbuffer", g, "--fields", self.path("f"), "-o", self.path(engine + ".exr"),
+                    "--engine", engine)
+            self.assertEqual(r.returncode, 0, r.stderr)
+        for engine, bound in (("gl", 3.0 / 255), ("spu", 1.0 / 255)):
+            r = run("compare", self.path(engine + ".exr"), self.path("reference.exr"), "--json")
+            stats = json.loads(r.stdout)
+            print("seven overlapping decals, %s against reference: max %.2f/255, bias %+.5f, MAE %.5f"
+                  % (engine, stats["max"] * 255, stats["bias"], stats["mae"]))
+            self.assertLessEqual(stats["max"], bound, engine)
 
     def refused(self, doc, needle, *extra):
         scene = self.scene(doc)
