@@ -831,10 +831,12 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
                                    std::initializer_list<const char*> known) {
         std::string list;
         for (const char* k : known) list += std::string(list.empty() ? "" : ", ") + k;
-        for (const auto& [key, value] : spec.items())
+        for (const auto& item : spec.items()) {
+          const std::string& key = item.key();
           if (std::find_if(known.begin(), known.end(), [&](const char* k) { return key == k; }) ==
               known.end())
             L.fail(where + "." + what + " has no member '" + key + "' (it takes " + list + ")");
+        }
       };
       if (auto f = extrasEntry(extras, "aofield")) {
         if (!f->is_object()) L.fail(where + ".aofield must be an object");
