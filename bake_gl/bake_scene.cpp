@@ -73,9 +73,11 @@ bool bakesAsField(const Node& node, const BakeOptions& options) {
 // directory). A name that an earlier node's took gets `_<node index>` appended, again until it
 // is neither taken nor any selected node's own name, so no suffix can take another node's name.
 std::map<int, std::string> fileStems(const Scene& scene, const BakeOptions& options) {
+  std::vector<int> selected = selectedNodes(scene, options);
+  std::sort(selected.begin(), selected.end());  // node order, whatever order --object gave
   std::vector<int> order;
   for (bool fields : {true, false})
-    for (int n : selectedNodes(scene, options))
+    for (int n : selected)
       if (bakesAsField(scene.nodes()[n], options) == fields) order.push_back(n);
   std::set<std::string> own, taken;
   for (int n : order) own.insert(fileStem(scene.nodes()[n].name));

@@ -133,7 +133,7 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
     lowest = std::min(lowest, dist);
     highest = std::max(highest, dist);
   }
-  if (!(highest > 0.0) && highest >= -touch)
+  if (!(highest > 0.0) && highest >= -touch && lowest >= -touch)
     throw Error(where +
                 ": the object lies flat in its plane (nothing of it rises above the "
                 "plane to occlude)");

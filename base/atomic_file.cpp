@@ -21,8 +21,12 @@ std::filesystem::path temporaryName(const std::filesystem::path& target) {
       (static_cast<unsigned long>(rd()) << 16) ^ static_cast<unsigned long>(::getpid());
   // Appended piece by piece: GCC 12's -Wrestrict misfires on `"." + std::string&&`
   // (GCC bug 105329).
+  // The target's name, cut to 100 bytes so that a long one (or a temporary file's, when a
+  // writer writes to another's temporary path) still gives a name under NAME_MAX (255).
+  std::string stem = target.filename().string();
+  if (stem.size() > 100) stem.resize(100);
   std::string name = ".";
-  name += target.filename().string();
+  name += stem;
   name += ".tmp";
   name += std::to_string(tag);
   return target.parent_path() / name;
@@ -93,13 +97,31 @@ const std::filesystem::path& OutputFiles::add(const std::filesystem::path& targe
                 "' does not exist");
   if (std::filesystem::is_directory(target))
     throw Error(flag + " '" + target.string() + "': is a directory");
-  const std::filesystem::path same = std::filesystem::weakly_canonical(target);
+  // Absolute first: weakly_canonical leaves "x" relative but makes "./x" absolute.
+  const auto resolved = [](const std::filesystem::path& p) {
+    return std::filesystem::weakly_canonical(std::filesystem::absolute(p));
+  };
+  const std::filesystem::path same = resolved(target);
   for (size_t i = 0; i < files_.size(); ++i)
-    if (std::filesystem::weakly_canonical(files_[i]->target()) == same)
+    if (resolved(files_[i]->target()) == same)
       throw Error(flag + " '" + target.string() + "': names the same file as " + flags_[i]);
   flags_.push_back(flag);
   files_.push_back(std::make_unique<AtomicFile>(target));
   return files_.back()->temporaryPath();
+}
+
+void OutputFiles::write(const std::filesystem::path& temporary,
+                        const std::function<void(const std::filesystem::path&)>& fill) {
+  for (size_t i = 0; i < files_.size(); ++i)
+    if (files_[i]->temporaryPath() == temporary) {
+      try {
+        fill(temporary);
+      } catch (const Error& e) {
+        throw Error(flags_[i] + " '" + files_[i]->target().string() + "': " + e.what());
+      }
+      return;
+    }
+  throw Error(temporary.string() + ": not an output of this command");
 }
 
 void OutputFiles::commit() {

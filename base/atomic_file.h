@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -44,6 +45,10 @@ class OutputFiles {
   // when the target's directory does not exist, the target is a directory or it is already an
   // output.
   const std::filesystem::path& add(const std::filesystem::path& target, const std::string& flag);
+  // Fills the output whose temporary path add() returned: `fill` writes that path; an
+  // aof::Error from it is rethrown naming the flag and the target first.
+  void write(const std::filesystem::path& temporary,
+             const std::function<void(const std::filesystem::path&)>& fill);
   void commit();  // throws aof::Error
 
  private:

@@ -190,13 +190,17 @@ Action addApplyCommand(CLI::App& app) {
       std::printf("apply ms: median %.3f min %.3f max %.3f\n", median, sorted.front(),
                   sorted.back());
     }
-    ao.write(aoPath);
-    if (pngPath) ao.writePng(*pngPath);
+    outputs.write(aoPath, [&](const auto& p) { ao.write(p); });
+    if (pngPath) outputs.write(*pngPath, [&](const auto& p) { ao.writePng(p); });
     if (spuEngine) {
       if (tracePath)
-        writeFileAtomically(*tracePath, spu::chromeTrace(spuEngine->timeline()).dump());
+        outputs.write(*tracePath, [&](const auto& p) {
+          writeFileAtomically(p, spu::chromeTrace(spuEngine->timeline()).dump());
+        });
       if (statsPath)
-        writeFileAtomically(*statsPath, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+        outputs.write(*statsPath, [&](const auto& p) {
+          writeFileAtomically(p, spu::toJson(spuEngine->stats()).dump(2) + "\n");
+        });
     }
     outputs.commit();
     if (spuEngine) {

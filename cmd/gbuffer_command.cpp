@@ -34,7 +34,7 @@ Action addGbufferCommand(CLI::App& app) {
     const Camera camera = resolveCamera(scene, a->camera, size.x, size.y);
     auto ctx = gl::createContext(*backend);
     const GBuffer g = renderGBuffer(*ctx, scene, camera);
-    g.write(gbufferPath);
+    outputs.write(gbufferPath, [&](const auto& p) { g.write(p); });
     outputs.commit();
     size_t covered = 0;
     for (size_t i = 0; i < g.pixels(); ++i) covered += g.isBackground(i) ? 0 : 1;

@@ -96,8 +96,8 @@ Action addTruthCommand(CLI::App& app) {
     const AoImage truth = measure::computeTruth(scene, gbuffer, o);
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    truth.write(aoPath);
-    if (pngPath) truth.writePng(*pngPath);
+    outputs.write(aoPath, [&](const auto& p) { truth.write(p); });
+    if (pngPath) outputs.write(*pngPath, [&](const auto& p) { truth.writePng(p); });
     outputs.commit();
 
     size_t traced = 0;

@@ -40,10 +40,12 @@ TriangleMesh occluderGeometry(const Scene& scene, const TruthOptions& options) {
   auto isBaked = [&](int a) {
     return options.objects.empty() ? nodes[a].field || nodes[a].decal : named[a] != 0;
   };
+  // i is part of a baked object: it lies in the subtree of a baked node and not in that of a
+  // descendant object of the baked node's (Scene::isInObject), which is baked on its own.
   std::vector<char> baked(nodes.size(), 0);
   for (size_t i = 0; i < nodes.size(); ++i)
     for (int a = static_cast<int>(i); a >= 0 && !baked[i]; a = nodes[a].parent)
-      baked[i] = isBaked(a);  // i lies in the subtree of a baked node
+      baked[i] = isBaked(a) && scene.isInObject(static_cast<int>(i), a);
   // Unused vertices stay: the ray tracer only reads the vertices the indices name.
   std::vector<uint32_t> kept;
   for (size_t t = 0; t < world.triangleCount(); ++t)

@@ -190,7 +190,7 @@ class Sweep {
     for (size_t n = 0; n < scene_.nodes().size(); ++n)
       if (scene_.nodes()[n].field)
         for (size_t m = 0; m < scene_.nodes().size(); ++m)
-          if (scene_.isInSubtree(static_cast<int>(m), static_cast<int>(n))) fieldedNode[m] = 1;
+          if (scene_.isInObject(static_cast<int>(m), static_cast<int>(n))) fieldedNode[m] = 1;
     for (auto& [name, cam] : cameras) {
       View v;
       v.camera = name;

@@ -186,6 +186,31 @@ class ApplyCli(unittest.TestCase):
         self.refuse("truth", plain, "--gbuffer", g, "-o", self.path("x.exr"), "--object", "Sphere", "--occluders",
                     "all", expect="does not go with --occluders all", output=self.path("x.exr"))
 
+    def test_truth_of_a_named_object_leaves_out_its_descendant_objects(self):
+        # Parent (a sphere with a field) holds Child (another, with its own field) 2 m away:
+        # `bake --object Parent` bakes the parent alone, and the truth of --object Parent is of it alone.
+        spos, sidx = gw.uv_sphere(1.0, (0.0, 1.2, 0.0), 24, 12)
+        gpos, gidx = gw.quad()
+        doc = gw.document([{"name": "Parent", "pos": spos, "idx": sidx, "extras": {"aofield": {"res": [6, 6, 6]}},
+                            "node": {"children": [1]}},
+                           {"name": "Child", "pos": spos, "idx": sidx, "extras": {"aofield": {"res": [6, 6, 6]}},
+                            "node": {"translation": [3.0, 0.0, 0.0]}},
+                           {"name": "Ground", "pos": gpos, "idx": gidx}])
+        doc["scenes"][0]["nodes"] = [0, 2]
+        nested = self.path("nested.gltf")
+        gw.write(nested, doc)
+        g = self.path("nested_g.exr")
+        ok(self, "gbuffer", nested, "--camera", "eye=1.5,5,7;target=1.5,0.5,0;up=0,1,0;fov=50", "--size", "96x54",
+           "-o", g)
+        parent, both = self.path("t_parent.exr"), self.path("t_both.exr")
+        ok(self, "truth", nested, "--gbuffer", g, "-o", parent, "--rays", "32", "--object", "Parent")
+        ok(self, "truth", nested, "--gbuffer", g, "-o", both, "--rays", "32")
+        self.assertGreater(self.stats(parent, both)["max"], 0.1)  # the child's shadow is not the parent's
+        ok(self, "bake", nested, "-o", self.path("nf"), "--object", "Parent", "--cube", "16", "--quiet")
+        ao = self.path("nested_ao.exr")
+        ok(self, "apply", nested, "--gbuffer", g, "--fields", self.path("nf"), "-o", ao)
+        self.assertLess(self.stats(ao, parent)["mae"], self.stats(ao, both)["mae"])
+
     def truth_of_extras_scene(self, g):
         t = self.path("extras_truth.exr")
         ok(self, "truth", self.scene(), "--gbuffer", g, "-o", t, "--rays", "64")
@@ -217,6 +242,13 @@ class ApplyCli(unittest.TestCase):
                     expect="--trace", output=ao)
         self.assertFalse(os.path.exists(png))
         self.refuse(*common, "-o", ao, "--png", ao, expect="names the same file as --output", output=ao)
+        cwd = os.getcwd()
+        os.chdir(self.d)
+        try:  # one file spelt two ways, before it exists
+            self.refuse(*common, "-o", "p1.exr", "--png", "./p1.exr", expect="names the same file as --output",
+                        output=ao)
+        finally:
+            os.chdir(cwd)
         # a refused run leaves the outputs of the run before it as they were
         ok(self, *common, "-o", ao, "--png", png)
         with open(ao, "rb") as f:
@@ -226,6 +258,10 @@ class ApplyCli(unittest.TestCase):
         with open(ao, "rb") as f:
             self.assertEqual(f.read(), before)
         self.assertEqual(sorted(n for n in os.listdir(self.d) if n.startswith(".")), [])
+        # a long name (here 230 bytes of NAME_MAX's 255) is written: temporary names stay short
+        long_name = self.path("a" * 226 + ".exr")
+        ok(self, *common, "-o", long_name)
+        self.assertTrue(os.path.isfile(long_name))
         # truth and gbuffer check theirs before their work, too
         self.refuse("truth", self.scene(), "--gbuffer", self.gbuffer(), "--rays", "4", "-o", self.path("t.exr"),
                     "--png", self.path("missing/t.png"), expect="--png", output=self.path("t.exr"))

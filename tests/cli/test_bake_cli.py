@@ -99,6 +99,13 @@ class BakeCli(unittest.TestCase):
         self.assertEqual(runtime, {"a b": "a_b.aofield", "a/b": "a_b_1_1.aofield", "a_b_1": "a_b_1.aofield",
                                    ".hidden": "_.hidden.aofield", "caf\u00e9": "caf__.aofield"})
         self.assertEqual(len(os.listdir(out)), 2 * 5 + 1)
+        # the names depend on node order, not on the order --object gives the nodes in
+        r = run("bake", scene, "-o", os.path.join(self.dir, "named"), "--cube", "16", "--quiet", "--object", "a/b",
+                "--object", "a b")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(self.dir, "named", "manifest.json")) as f:
+            named = {e["node"]: e["files"]["runtime"] for e in json.load(f)["objects"]}
+        self.assertEqual(named, {"a b": "a_b.aofield", "a/b": "a_b_1.aofield"})
 
     def test_same_bytes_at_any_thread_count(self):
         scene = self.scene(gw.sphere_scene(res=(7, 5, 6)))

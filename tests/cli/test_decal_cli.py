@@ -197,8 +197,14 @@ class DecalCli(unittest.TestCase):
         # a huge normal is scaled, not overflowed into "zero": [1e300, 0, 0, 0] faces +x (the slab is behind)
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 1e300, 0, 0], "height": 0.3}, y0=0.5),
                      "does not touch its plane")
-        self.refused(decal_scene({"res": [64, 64], "plane": [0, -1e300, 0, 0], "height": 0.3}), "lies flat")
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, -1e300, 0, 0], "height": 0.3}), "lies behind")
+        pos, idx = slab(h=0.0)  # a sheet of zero thickness in its plane
+        self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx,
+                                   "extras": {"aodecal": {"plane": [0, 1, 0, 0], "height": 0.3}}}]), "lies flat")
         self.refused(decal_scene({"res": [64, 64], "plane": [0, -1, 0, -0.5], "height": 0.3}), "lies behind its plane")
+        # a solid object just behind its plane (top 0.02 under it) is behind it, not flat in it
+        self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0, 0.5], "height": 0.5}, y0=-0.6),
+                     "lies behind its plane")
 
     def test_misspelt_members_are_refused(self):
         self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3, "paddng": 0.1}),
