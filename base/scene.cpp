@@ -1051,8 +1051,23 @@ bool Scene::isInObject(int node, int object) const {
   return false;
 }
 
+// worldGeometry().bounds() without building the world mesh: each referenced vertex as
+// worldGeometry places it (rounded to float), so the box is the same.
 Box Scene::worldBounds() const {
-  return worldGeometry().bounds();
+  Box b;
+  for (const Node& n : nodes_) {
+    if (!n.inScene || n.mesh < 0) continue;
+    const TriangleMesh& mesh = meshes_[n.mesh].geometry;
+    const glm::dmat4 once(1.0);
+    const std::span<const glm::dmat4> copies =
+        n.instances ? std::span<const glm::dmat4>(*n.instances) : std::span(&once, 1);
+    for (const glm::dmat4& instance : copies) {
+      const glm::dmat4 m = n.world * instance;
+      for (uint32_t i : mesh.indices)
+        b.extend(glm::dvec3(glm::vec3(m * glm::dvec4(mesh.positions[i], 1.0))));
+    }
+  }
+  return b;
 }
 
 }  // namespace aof

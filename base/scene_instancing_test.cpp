@@ -97,6 +97,10 @@ TEST(GpuInstancing, EachInstanceIsItsTransformInTheNodesSpace) {
   EXPECT_NEAR(glm::length(glm::dvec3(world.positions[world.indices[4]]) - turned), 0.0, 1e-4);
   EXPECT_NEAR(turned.x, 10.0, 1e-4);
   EXPECT_NEAR(turned.z, -4.0, 1e-4);
+  // The world box, found without building the world mesh, is that mesh's box.
+  const Box box = scene.worldBounds(), expected = world.bounds();
+  EXPECT_EQ(box.min, expected.min);
+  EXPECT_EQ(box.max, expected.max);
   // The node's subtree in its own space: the instances, not the node's transform.
   const TriangleMesh local = scene.objectGeometry(1);
   ASSERT_EQ(local.triangleCount(), 2u);

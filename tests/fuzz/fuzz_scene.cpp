@@ -23,6 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       const aof::TriangleMesh sub = scene.objectGeometry(static_cast<int>(i));
       (void)sub.bounds();
       (void)scene.isInSubtree(static_cast<int>(i), 0);
+      (void)scene.isInObject(static_cast<int>(i), 0);
     }
     for (const aof::CameraDef& c : scene.cameras())
       if (!(c.yfov > 0)) __builtin_trap();
