@@ -826,7 +826,8 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
     if (!gn.extras_json_string.empty()) {
       json extras = json::parse(gn.extras_json_string, nullptr, false);
       const std::string where = label + " extras";
-      // A misspelt member would otherwise be dropped without a word and its default used.
+      // A member neither takes (a misspelling, or an exporter's own) is ignored but said, so
+      // that a misspelt padding does not quietly become the default.
       const auto onlyMembers = [&](const json& spec, const std::string& what,
                                    std::initializer_list<const char*> known) {
         std::string list;
@@ -835,7 +836,9 @@ Scene Scene::loadFromMemory(std::span<const std::byte> bytes, const std::string&
           const std::string& key = item.key();
           if (std::find_if(known.begin(), known.end(), [&](const char* k) { return key == k; }) ==
               known.end())
-            L.fail(where + "." + what + " has no member '" + key + "' (it takes " + list + ")");
+            scene.warnings_.push_back(scene.displayName_ + ": " + where + "." + what +
+                                      " has no member '" + key + "' (it takes " + list +
+                                      "); ignored");
         }
       };
       if (auto f = extrasEntry(extras, "aofield")) {

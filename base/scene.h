@@ -92,6 +92,8 @@ class Scene {
 
   const std::string& displayName() const { return displayName_; }
   const std::string& contentHash() const { return contentHash_; }  // SHA-256 of the file bytes
+  // What loading accepted but the user should hear of (an extras member it does not know).
+  const std::vector<std::string>& warnings() const { return warnings_; }
   const std::vector<Node>& nodes() const { return nodes_; }
   const std::vector<Mesh>& meshes() const { return meshes_; }
   const std::vector<CameraDef>& cameras() const { return cameras_; }
@@ -120,6 +122,7 @@ class Scene {
   void appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transform) const;
 
   std::string displayName_;
+  std::vector<std::string> warnings_;
   std::string contentHash_;
   std::vector<Node> nodes_;
   std::vector<Mesh> meshes_;

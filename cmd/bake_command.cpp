@@ -257,6 +257,8 @@ Action addBakeCommand(CLI::App& app) {
       summary.seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
+    summary.warnings.insert(summary.warnings.begin(), scene.warnings().begin(),
+                            scene.warnings().end());
     for (const std::string& w : summary.warnings)
       std::fprintf(stderr, "aofield bake: warning: %s\n", w.c_str());
     nlohmann::json report = summary.toJson();

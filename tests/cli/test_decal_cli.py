@@ -206,12 +206,15 @@ class DecalCli(unittest.TestCase):
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0, 0.5], "height": 0.5}, y0=-0.6),
                      "lies behind its plane")
 
-    def test_misspelt_members_are_refused(self):
-        self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3, "paddng": 0.1}),
-                     "extras.aodecal has no member 'paddng' (it takes res, plane, height, padding)")
-        doc = decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3})
-        doc["nodes"][1]["extras"] = {"aofield": {"resolution": [4, 4, 4]}}
-        self.refused(doc, "extras.aofield has no member 'resolution'")
+    def test_members_it_does_not_take_are_warned_of(self):
+        doc = decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 0.3, "paddng": 0.1})
+        doc["nodes"][1]["extras"] = {"aofield": {"res": [4, 4, 4], "resolution": 8}}
+        r = run("bake", self.scene(doc), "-o", self.path("w"), "--quiet", "--json", "--cube", "16")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("node 0 'Mat' extras.aodecal has no member 'paddng' (it takes res, plane, height, padding); "
+                      "ignored", r.stderr)
+        self.assertIn("extras.aofield has no member 'resolution'", r.stderr)
+        self.assertEqual(len(json.loads(r.stdout)["warnings"]), 2)
 
     def test_field_and_decal_on_one_node(self):
         doc = decal_scene({"res": [64, 64], "plane": "auto", "height": 0.3})
