@@ -90,6 +90,15 @@ TEST(FieldCache, AnEntryItCannotOpenForWantOfFileHandlesIsKept) {
     EXPECT_NE(miss.why.find("cannot be opened just now"), std::string::npos) << miss.why;
   }
   ASSERT_TRUE(cache.lookup(c.key));
+  // Opened once while handles are free, and a RequestError thrown: UBSan's first check of a
+  // dynamic type (the shared ifstream's control block, the exception) needs a pipe, and with
+  // no handle free it reports a false "invalid vptr"; once checked, a type is in its cache.
+  ASSERT_TRUE(cache.openVerified(c.key, c.fileName));
+  try {
+    throw RequestError(503, "before the flood");
+  } catch (const RequestError& e) {
+    ASSERT_EQ(e.status(), 503);
+  }
   // Its file changed on disk (mtime only) while no handle is free: it cannot be hashed again.
   c.touch();
   {
