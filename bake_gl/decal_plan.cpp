@@ -41,7 +41,7 @@ std::optional<double> surfaceBelow(const TriangleMesh& ground, double x, double 
 }  // namespace
 
 glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world, double tolerance,
-                          bool* onGround) {
+                          AutoPlaneGround* found) {
   const Box b = world.bounds();
   // The rest of the default scene: what the object can rest on.
   TriangleMesh ground;
@@ -62,15 +62,17 @@ glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& worl
     }
   }
   // Probe the footprint's centre and eight points towards its corners and sides.
-  std::optional<double> level;
+  std::optional<double> level, lowest;
   for (int i = -1; i <= 1; ++i)
     for (int j = -1; j <= 1; ++j) {
       const double x = b.center().x + 0.4 * i * b.size().x, z = b.center().z + 0.4 * j * b.size().z;
-      if (auto y = surfaceBelow(ground, x, z, b.min.y + tolerance))
+      if (auto y = surfaceBelow(ground, x, z, b.min.y + tolerance)) {
         level = std::max(level.value_or(*y), *y);
+        lowest = std::min(lowest.value_or(*y), *y);
+      }
     }
   const bool grounded = level && *level >= b.min.y - tolerance;
-  if (onGround) *onGround = grounded;
+  if (found) *found = {grounded, grounded ? *level - *lowest : 0.0};
   const double y = grounded ? *level : b.min.y;
   return {0.0, 1.0, 0.0, -y};
 }
@@ -117,9 +119,16 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
       throw Error(where + ": the plane's d is too large for its normal");
   } else {
     p.autoPlane = true;
-    bool onGround = false;
-    p.plane = autoDecalPlane(scene, node, p.worldGeometry, touch, &onGround);
-    if (!onGround)
+    AutoPlaneGround ground;
+    p.plane = autoDecalPlane(scene, node, p.worldGeometry, touch, &ground);
+    if (ground.found && ground.spread > touch)
+      p.warnings.push_back("node '" + n.name +
+                           "' (aodecal, plane auto): the ground under it is not level (its "
+                           "heights spread " +
+                           describe(ground.spread) +
+                           "); the plane is horizontal at the highest (set extras.aodecal.plane "
+                           "for a slope)");
+    if (!ground.found)
       p.warnings.push_back(
           "node '" + n.name +
           "' (aodecal, plane auto): no upward-facing surface of the scene lies under it within "

@@ -47,8 +47,12 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
 // surface of the rest of the scene under the object's footprint that lies within
 // `tolerance` above the object's lowest point (the ground it rests on or is sunk into), or
 // at that lowest point when nothing is there.
-// `onGround`, when given, says whether such a surface was found.
+// `ground`, when given, receives what was found under the footprint.
+struct AutoPlaneGround {
+  bool found = false;
+  double spread = 0.0;  // the highest minus the lowest of the probes that met a surface
+};
 glm::dvec4 autoDecalPlane(const Scene& scene, int node, const TriangleMesh& world, double tolerance,
-                          bool* onGround = nullptr);
+                          AutoPlaneGround* ground = nullptr);
 
 }  // namespace aof::bake

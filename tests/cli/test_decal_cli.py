@@ -244,6 +244,15 @@ class DecalCli(unittest.TestCase):
         r = run("bake", huge, "-o", self.path("h"), "--quiet")
         self.assertEqual(r.returncode, 0, r.stderr)
         self.assertIn("warning: node 'Mat' (aodecal): the decal is empty", r.stderr)
+        # on a ramp (y = 0.1 x) the probes under the footprint spread 0.096, above 0.1 x height
+        pos, idx = slab(y0=0.06)
+        ramp = [(-10.0, -1.0, -10.0), (10.0, 1.0, -10.0), (10.0, 1.0, 10.0), (-10.0, -1.0, 10.0)]
+        doc = gw.document([{"name": "Mat", "pos": pos, "idx": idx,
+                            "extras": {"aodecal": {"res": [32, 32], "plane": "auto", "height": 0.3}}},
+                           {"name": "Ramp", "pos": ramp, "idx": [0, 2, 1, 0, 3, 2]}])
+        r = run("bake", self.scene(doc, "ramp.gltf"), "-o", self.path("r"), "--quiet")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("warning: node 'Mat' (aodecal, plane auto): the ground under it is not level", r.stderr)
         grounded = self.scene(decal_scene({"res": [32, 32], "plane": "auto", "height": 0.3}), "g.gltf")
         r = run("bake", grounded, "-o", self.path("g"), "--quiet", "--json")
         self.assertEqual((r.returncode, r.stderr), (0, ""))
