@@ -87,8 +87,9 @@ Geometry geometryOf(const HeightField& h, const DecalFrame& f) {
 // The height-map columns that decal texel (tx, ty)'s centre lies in: one, or the two (four)
 // that meet where the centre falls exactly on a boundary between them, as every centre does
 // when the height map is an even multiple of the decal's resolution.  Judged from one of them,
-// float rounding would pick the side and a symmetric object would bake lopsided; the texel is
-// the mean over them.  Found in integers, so no rounding enters.
+// float rounding would pick the side and a symmetric object would bake lopsided; a layer is
+// interior where inside all of them, else the mean over those it is outside of.  Found in
+// integers, so no rounding enters.
 struct Columns {
   int count = 0;
   size_t index[4];
@@ -209,10 +210,16 @@ DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, 
         }
       }
       for (int k = 0; k < kDecalLayers; ++k) {
+        // Interior where inside every column; otherwise the mean over the columns it is
+        // outside of (an interior 1 here would bleed round the outline as the fill prevents).
         double mean = 0.0;
+        int outside = 0;
         for (int j = 0; j < columns.count; ++j)
-          mean += (interiorBits(h, columns.index[j]) >> k) & 1 ? 1.0 : sum[j][k] / azimuths;
-        out.occlusion[texel][k] = static_cast<float>(mean / columns.count);
+          if (!((interiorBits(h, columns.index[j]) >> k) & 1)) {
+            mean += sum[j][k] / azimuths;
+            ++outside;
+          }
+        out.occlusion[texel][k] = outside ? static_cast<float>(mean / outside) : 1.0f;
       }
     }
   });
@@ -237,13 +244,9 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
       const Columns columns = columnsAt(h, res, tx, ty);
       const uint8_t interior = interiorBits(h, columns);
       out.interior[texel] = interior;
-      int inside[kDecalLayers] = {0, 0, 0, 0};  // of the columns the centre lies in
-      for (int j = 0; j < columns.count; ++j)
-        for (int k = 0; k < kDecalLayers; ++k)
-          inside[k] += (interiorBits(h, columns.index[j]) >> k) & 1;
       const double jitter = texelJitter(tx, ty);
       for (int k = 0; k < kDecalLayers; ++k) {
-        if (inside[k] == columns.count) {
+        if ((interior >> k) & 1) {
           out.occlusion[texel][k] = 1.0f;
           continue;
         }
@@ -262,8 +265,7 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
               ++hits;
           }
         const double seen = static_cast<double>(hits) / (side * side);
-        out.occlusion[texel][k] =
-            static_cast<float>((inside[k] + (columns.count - inside[k]) * seen) / columns.count);
+        out.occlusion[texel][k] = static_cast<float>(seen);
       }
     }
   });
