@@ -2,6 +2,8 @@
 // height h occludes a ground point at distance d from its centre by r^2 h / d^3.  An ideal
 // field (exact cones at the voxel centres) isolates the apply's own error; a baked field
 // adds the bake's.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 
@@ -134,7 +136,8 @@ TEST(Analytic, ConeModelUnderestimatesSmallCaps) {
 
 TEST(Analytic, BakedFieldCapWithin002OfTheClosedForm) {
   const Scene scene = Scene::load(AOFIELD_SOURCE_DIR "/scenes/sphere_plane/sphere_plane.gltf");
-  const auto dir = std::filesystem::temp_directory_path() / "aof_analytic_sphere";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("aof_analytic_sphere_" + std::to_string(::getpid()));
   bake::BakeOptions o;
   o.outDir = dir;
   o.backend = gl::Backend::Egl;

@@ -1,5 +1,7 @@
 // Decals against ray-traced truth on flat objects lying on a plane, against a field of the
 // same memory, across engines, and the two artifacts the talk names (halos, soft own edges).
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -38,7 +40,8 @@ View view(const Scene& scene, const std::string& camera, int rays) {
 std::filesystem::path bakeInto(const Scene& scene, const std::string& name,
                                const bake::BakeOptions& base = {}) {
   bake::BakeOptions o = base;
-  o.outDir = std::filesystem::temp_directory_path() / ("aof_decal_" + name);
+  o.outDir = std::filesystem::temp_directory_path() /
+             ("aof_decal_" + name + "_" + std::to_string(::getpid()));  // ctest -j: one per process
   o.backend = gl::Backend::Egl;
   o.threads = 2;
   bake::bakeScene(scene, o);

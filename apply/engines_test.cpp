@@ -1,4 +1,6 @@
 // The GL engine against the reference engine, on baked fields and rasterised G-buffers.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "apply/engine.h"
@@ -18,7 +20,8 @@ struct Baked {
 };
 
 Baked bake(const std::string& scenePath, const std::string& name, glm::ivec3 res, int cube) {
-  Baked b{Scene::load(scenePath), std::filesystem::temp_directory_path() / ("aof_engines_" + name)};
+  Baked b{Scene::load(scenePath), std::filesystem::temp_directory_path() /
+                                      ("aof_engines_" + name + "_" + std::to_string(::getpid()))};
   bake::BakeOptions o;
   o.outDir = b.fields;
   o.res = res;

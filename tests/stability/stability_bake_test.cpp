@@ -3,6 +3,8 @@
 // largest resolutions, broken meshes, mirrored nodes, nothing and everything occluded.
 // Baked with the naive method at cubemap 16 on EGL (llvmpipe), so the whole file runs in
 // well under a minute.  Figures printed here are the ones in docs/stability.md.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -36,7 +38,8 @@ struct Baked {
 
 Baked bakeExtreme(const std::string& name, Boundary boundary = Boundary::Fade, int cube = kCube) {
   Baked b{Scene::load(kExtreme / (name + ".gltf")),
-          std::filesystem::temp_directory_path() / ("aof_stability_" + name),
+          std::filesystem::temp_directory_path() /
+              ("aof_stability_" + name + "_" + std::to_string(::getpid())),
           {},
           {}};
   std::filesystem::remove_all(b.dir);
@@ -382,8 +385,9 @@ TEST(StabilityBake, ADecalBarelyChangesWhenItsObjectMovesATenthOfAMillimetre) {
     for (const auto& [x, hx] : cases) {
       const Scene scene = test_gltf::load(
           decalSlabGlb(x, hx, {{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}));
-      const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                        ("aof_stability_decal_shift_" + std::string(method));
+      const std::filesystem::path dir =
+          std::filesystem::temp_directory_path() /
+          ("aof_stability_decal_shift_" + std::string(method) + "_" + std::to_string(::getpid()));
       std::filesystem::remove_all(dir);
       bake::BakeOptions o;
       o.outDir = dir;
@@ -416,8 +420,9 @@ TEST(StabilityBake, ASymmetricObjectGivesASymmetricDecal) {
               {"res", {9, 7}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}, {"padding", 0.3}},
           test_gltf::json{{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}}) {
       const Scene scene = test_gltf::load(decalSlabGlb(0.0, 0.6f, decal));
-      const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                        ("aof_stability_decal_sym_" + std::string(method));
+      const std::filesystem::path dir =
+          std::filesystem::temp_directory_path() /
+          ("aof_stability_decal_sym_" + std::string(method) + "_" + std::to_string(::getpid()));
       std::filesystem::remove_all(dir);
       bake::BakeOptions o;
       o.outDir = dir;
