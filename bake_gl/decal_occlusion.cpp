@@ -200,12 +200,13 @@ DecalLayers integrateHeightField(const HeightField& h, const DecalFrame& frame, 
           // An overhang straight above the point covers the zenith.
           const size_t own = columns.index[j];
           for (int k = 0; k < kDecalLayers; ++k) {
-            floating[k] = marched[k];
+            // One column (the usual case off the even multiples) may take the marched list.
+            std::vector<Interval>& intervals =
+                columns.count == 1 ? marched[k] : (floating[k] = marched[k]);
             if (h.covered[own] && h.bottom[own] > kDecalLayerHeight[k])
-              floating[k].push_back(
-                  {(h.bottom[own] - kDecalLayerHeight[k]) * g.height / (0.5 * step),
-                   std::numeric_limits<double>::infinity()});
-            sum[j][k] += azimuthOcclusion(grounded[k], floating[k]);
+              intervals.push_back({(h.bottom[own] - kDecalLayerHeight[k]) * g.height / (0.5 * step),
+                                   std::numeric_limits<double>::infinity()});
+            sum[j][k] += azimuthOcclusion(grounded[k], intervals);
           }
         }
       }
@@ -264,8 +265,7 @@ DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h, cons
                               std::numeric_limits<float>::infinity()))
               ++hits;
           }
-        const double seen = static_cast<double>(hits) / (side * side);
-        out.occlusion[texel][k] = static_cast<float>(seen);
+        out.occlusion[texel][k] = static_cast<float>(static_cast<double>(hits) / (side * side));
       }
     }
   });

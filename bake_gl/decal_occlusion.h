@@ -32,8 +32,8 @@ int stratifiedRayCount(int raysPerPoint);
 
 // The same quantity from Embree rays against the object itself (stratified cosine-weighted
 // directions, stratifiedRayCount of them): no column assumption, for measuring the
-// integration's error.  The interior
-// bits come from the height field, so both methods classify texels alike.
+// integration's error.  The interior bits come from the height field, so both methods
+// classify texels alike.
 DecalLayers traceDecalRays(const TriangleMesh& world, const HeightField& h,
                            const DecalFrame& worldFrame, glm::ivec2 res, int raysPerPoint,
                            int threads);

@@ -19,12 +19,12 @@ std::filesystem::path temporaryName(const std::filesystem::path& target) {
   std::random_device rd;
   const unsigned long tag =
       (static_cast<unsigned long>(rd()) << 16) ^ static_cast<unsigned long>(::getpid());
-  // Appended piece by piece: GCC 12's -Wrestrict misfires on `"." + std::string&&`
-  // (GCC bug 105329).
   // The target's name, cut to 100 bytes so that a long one (or a temporary file's, when a
   // writer writes to another's temporary path) still gives a name under NAME_MAX (255).
   std::string stem = target.filename().string();
   if (stem.size() > 100) stem.resize(100);
+  // Appended piece by piece: GCC 12's -Wrestrict misfires on `"." + std::string&&`
+  // (GCC bug 105329).
   std::string name = ".";
   name += stem;
   name += ".tmp";

@@ -373,10 +373,25 @@ std::vector<unsigned char> decalSlabGlb(double x, float hx, const test_gltf::jso
   return test_gltf::glb(doc, bin);
 }
 
+// The decal `scene` bakes to (node Mat) with `method`, read back from its lossless file.
+DecalImage bakeDecalImage(const Scene& scene, const std::string& method) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      ("aof_stability_decal_" + method + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  bake::BakeOptions o;
+  o.outDir = dir;
+  o.backend = gl::Backend::Egl;
+  o.decalMethod = *bake::parseDecalMethod(method);
+  bake::bakeScene(scene, o);
+  DecalImage d = readDecalExr(dir / "Mat.aodecal.exr");
+  std::filesystem::remove_all(dir);
+  return d;
+}
+
 // Moving an object, or one of its faces, by a tenth of a millimetre changes its decal by as
-// little.  With texel centres exactly on height-map texel
-// boundaries (an even oversample), float rounding chose the column and the result jumped
-// by up to 0.12.
+// little (the slab's edges here fall between texel centres; ASymmetricObjectGivesASymmetricDecal
+// covers edges on them).
 TEST(StabilityBake, ADecalBarelyChangesWhenItsObjectMovesATenthOfAMillimetre) {
   for (const char* method : {"heightfield", "raycast"}) {
     std::vector<DecalImage> images;
@@ -385,17 +400,7 @@ TEST(StabilityBake, ADecalBarelyChangesWhenItsObjectMovesATenthOfAMillimetre) {
     for (const auto& [x, hx] : cases) {
       const Scene scene = test_gltf::load(
           decalSlabGlb(x, hx, {{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}));
-      const std::filesystem::path dir =
-          std::filesystem::temp_directory_path() /
-          ("aof_stability_decal_shift_" + std::string(method) + "_" + std::to_string(::getpid()));
-      std::filesystem::remove_all(dir);
-      bake::BakeOptions o;
-      o.outDir = dir;
-      o.backend = gl::Backend::Egl;
-      o.decalMethod = *bake::parseDecalMethod(method);
-      bake::bakeScene(scene, o);
-      images.push_back(readDecalExr(dir / "Mat.aodecal.exr"));
-      std::filesystem::remove_all(dir);
+      images.push_back(bakeDecalImage(scene, method));
     }
     for (size_t k = 1; k < images.size(); ++k) {
       ASSERT_EQ(images[k].layers.size(), images[0].layers.size());
@@ -419,18 +424,7 @@ TEST(StabilityBake, ASymmetricObjectGivesASymmetricDecal) {
          {test_gltf::json{
               {"res", {9, 7}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}, {"padding", 0.3}},
           test_gltf::json{{"res", {32, 24}}, {"plane", {0, 1, 0, 0}}, {"height", 0.3}}}) {
-      const Scene scene = test_gltf::load(decalSlabGlb(0.0, 0.6f, decal));
-      const std::filesystem::path dir =
-          std::filesystem::temp_directory_path() /
-          ("aof_stability_decal_sym_" + std::string(method) + "_" + std::to_string(::getpid()));
-      std::filesystem::remove_all(dir);
-      bake::BakeOptions o;
-      o.outDir = dir;
-      o.backend = gl::Backend::Egl;
-      o.decalMethod = *bake::parseDecalMethod(method);
-      bake::bakeScene(scene, o);
-      const DecalImage d = readDecalExr(dir / "Mat.aodecal.exr");
-      std::filesystem::remove_all(dir);
+      const DecalImage d = bakeDecalImage(test_gltf::load(decalSlabGlb(0.0, 0.6f, decal)), method);
       double worst = 0;
       for (int y = 0; y < d.res.y; ++y)
         for (int x = 0; x < d.res.x; ++x)
