@@ -83,7 +83,7 @@ double fieldOcclusion(const FieldInstance& f, const glm::dvec3& p, const glm::dv
   // A zero axis (nothing seen, or axes that cancel) has no direction: treat the cone as
   // lying on the horizon, where both models stay finite.
   const double cosB =
-      (glm::length(c.axis) > 1e-6 && len > 0.0) ? glm::dot(n, axisWorld) / len : 0.0;
+      (glm::length(c.axis) > kShortestAxis && len > 0.0) ? glm::dot(n, axisWorld) / len : 0.0;
   return occlusion(s.model, c.A, cosB);
 }
 

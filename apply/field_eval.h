@@ -7,6 +7,14 @@
 
 namespace aof::apply {
 
+// A sampled axis no longer than this has no direction (the cone is taken to lie on the horizon).
+// The bound is the RGBA8 quantisation: a zero axis is stored as bytes 127 or 128 per channel
+// (0.5 * 255 = 127.5 rounds to one of them) and decodes to a length of up to sqrt(3) / 255 =
+// 0.0068, as does any trilinear blend of such texels, while a stored unit axis decodes to
+// about 0.99 or more.  Above the first and far below the second; a power of two, so that its
+// square is exact in float for the GL shader and the SPU kernel.
+constexpr double kShortestAxis = 1.0 / 64.0;
+
 struct ConeSample {
   glm::dvec3 axis{0.0};  // object space, not normalised (its length shrinks where axes spread)
   double A = 0.0;

@@ -22,6 +22,7 @@ uniform float normalOffset;
 uniform int offsetAll;
 uniform int model;  // 0 cone, 1 cap
 out vec4 factor;
+// SHORTEST_AXIS: apply::kShortestAxis (apply/field_eval.h), defined by the engine.
 
 #include "occlusion.glsl"
 
@@ -78,7 +79,7 @@ void main() {
 #endif
   vec3 axisWorld = axisToWorld * axis;
   float al = length(axisWorld);
-  float cosB = (length(axis) > 1.0e-6 && al > 0.0) ? dot(n, axisWorld) / al : 0.0;
+  float cosB = (length(axis) > SHORTEST_AXIS && al > 0.0) ? dot(n, axisWorld) / al : 0.0;
   float o = model == 0 ? coneOcclusion(c.w, cosB) : capOcclusion(c.w, cosB);
   factor = vec4(1.0 - o);
 }

@@ -8,9 +8,13 @@
 #include <stdexcept>
 #include <thread>
 
+#include "apply/field_eval.h"
 #include "spu_sim/dma.h"
+#include "spu_sim/tile_kernels.h"
 
 namespace aof::spu {
+
+static_assert(kShortestAxis == apply::kShortestAxis, "the kernel's no-direction bound is apply's");
 
 void validate(const SpuEngineOptions& o) {
   if (o.spus < 1 || o.spus > 64)

@@ -27,6 +27,10 @@ inline constexpr std::uint32_t kAccLeadBytes = 48;  // 3 spare groups before eac
 inline constexpr float kNotReceiverDepth =
     3.0e38f;  // depth at or above: no receiver (+inf in memory)
 
+// A sampled axis no longer than this has no direction: apply::kShortestAxis (apply/field_eval.h,
+// where the reason is), which spu_engine.cpp checks it equals.
+inline constexpr float kShortestAxis = 1.0f / 64.0f;
+
 enum class Occlusion { Cone, Cap };
 
 // One tile's buffers in the local store and its place on screen. Row r of an input lies at
@@ -629,7 +633,7 @@ void evaluateFieldPass(M& m, const TileView& t, std::span<const std::byte> recor
   // the bytes with cuflt (an even-pipe instruction per corner and channel) and lerping those.
   const auto twoOver255 = m.splats(2.0f / 255.0f * 32768.0f);  // the float 2/255, times 2^15
   const auto inverse255 = m.splats(1.0f / 255.0f * 32768.0f);
-  const auto axisFloor = m.splats(1e-12f);
+  const auto axisFloor = m.splats(kShortestAxis * kShortestAxis);  // exact: a power of two
   const auto oneBits = m.splats(std::uint32_t{0x3f800000u});
   // Byte ch of each texel word into bits 8..15 of a word 0x3f80??00.
   typename M::u4 channel[4];

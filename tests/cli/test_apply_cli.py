@@ -216,6 +216,35 @@ class ApplyCli(unittest.TestCase):
         ok(self, "truth", self.scene(), "--gbuffer", g, "-o", t, "--rays", "64")
         return t
 
+    def test_enclosing_field_gives_the_same_ao_in_both_formats(self):
+        # Inside a closed room every voxel sees the whole sphere: A = 1 and a zero axis, which
+        # RGBA8 stores as bytes 127 or 128 (a decoded length of up to sqrt(3) / 255). That must
+        # read as "no direction" like the float field's exact zero, not as the axis (1, 1, 1).
+        pos, idx = box((-2, -2, -2), (2, 2, 2))
+        inward = [i for t in range(0, len(idx), 3) for i in (idx[t], idx[t + 2], idx[t + 1])]
+        up = gw.quad(0.5, -1.0)
+        down = (up[0], [up[1][k] for k in (0, 2, 1, 3, 5, 4)])
+        down = ([(x, 1.0, z) for x, _, z in down[0]], down[1])
+        scene = self.path("room.gltf")
+        gw.write(scene, gw.document([
+            {"name": "Room", "pos": pos, "idx": inward, "extras": {"aofield": {"res": [8, 8, 8], "padding": 0.5}}},
+            {"name": "FloorMat", "pos": up[0], "idx": up[1]},
+            {"name": "CeilingMat", "pos": down[0], "idx": down[1]}]))
+        ok(self, "bake", scene, "-o", self.path("room_f"), "--cube", "16", "--quiet")
+        g = self.path("room_g.exr")
+        ok(self, "gbuffer", scene, "--camera", "eye=0,0,1.9;target=0,0,0;up=0,1,0;fov=100", "--size", "160x120",
+           "-o", g)
+        common = ("apply", scene, "--gbuffer", g, "--fields", self.path("room_f"))
+        ok(self, *common, "-o", self.path("room_float.exr"), "--field-format", "float")
+        for engine in ("reference", "gl", "spu"):
+            out = self.path("room_%s.exr" % engine)
+            ok(self, *common, "-o", out, "--engine", engine)
+            d = self.stats(out, self.path("room_float.exr"))
+            print("room, %s RGBA8 against float: MAE %.4f, max %.4f" % (engine, d["mae"], d["max"]))
+            self.assertEqual(d["count"], 160 * 120)
+            self.assertLess(d["mae"], 0.003, engine)
+            self.assertLess(d["max"], 3 / 255, engine)
+
     def test_compare_refuses_other_sizes(self):
         a, b = self.path("a.exr"), self.path("b.exr")
         ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer("160x90"), "--fields", self.fields(), "-o", a)
