@@ -103,6 +103,8 @@ GBuffer renderGBuffer(gl::Context& ctx, const Scene& scene, const Camera& camera
                       glm::value_ptr(viewProjection));
   gl.UniformMatrix3fv(gl.GetUniformLocation(program.id(), "worldToCameraRotation"), 1, GL_FALSE,
                       glm::value_ptr(rot3));
+  gl.Uniform1f(gl.GetUniformLocation(program.id(), "inverseFar"),
+               static_cast<float>(1.0 / farPlane));
   gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(positions.size()));
 
   std::vector<float> nd(static_cast<size_t>(w) * h * 4);
