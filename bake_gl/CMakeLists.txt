@@ -1,6 +1,6 @@
 # aofield_bake: the AO field baker (cubemap renders through the GL backends).
 add_library(aofield_bake STATIC
-  bake_scene.cpp cone.cpp cubemap.cpp decal_baker.cpp decal_fixup.cpp decal_heightfield.cpp decal_occlusion.cpp decal_plan.cpp face_clip.cpp field_baker.cpp field_fixup.cpp naive_renderer.cpp progress.cpp raster_renderer.cpp raycast_renderer.cpp winding.cpp
+  bake_scene.cpp cone.cpp coverage_program.cpp cubemap.cpp decal_baker.cpp decal_fixup.cpp decal_heightfield.cpp decal_occlusion.cpp decal_plan.cpp face_clip.cpp field_baker.cpp field_fixup.cpp naive_renderer.cpp progress.cpp raster_renderer.cpp raycast_renderer.cpp winding.cpp
   worker_pool.cpp)
 find_package(meshoptimizer REQUIRED)
 target_link_libraries(aofield_bake PUBLIC aofield_base aofield_gl Threads::Threads PRIVATE aofield_raytrace meshoptimizer::meshoptimizer)

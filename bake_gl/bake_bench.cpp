@@ -19,6 +19,7 @@
 #include <sys/resource.h>
 
 #include "bake_gl/bake_scene.h"
+#include "bake_gl/coverage_program.h"
 #include "bake_gl/field_baker.h"
 #include "bake_gl/naive_renderer.h"
 #include "bake_gl/raster_renderer.h"
@@ -133,8 +134,7 @@ int peak(const Args& a) {
                      up = v + static_cast<uint32_t>(cellsX + 1);
       for (uint32_t k : {v, v + 1, up + 1, v, up + 1, up}) indices.push_back(k);
     }
-  gl::Program program =
-      gl::buildProgram(*ctx, {.vertex = "bake_peak.vert", .fragment = "cube_coverage.frag"});
+  gl::Program program = buildCoverageProgram(*ctx, "bake_peak.vert");
   gl::VertexArray vao(g);
   gl::Buffer vbo(g), ibo(g);
   g.BindVertexArray(vao.id());
@@ -160,6 +160,7 @@ int peak(const Args& a) {
   g.UseProgram(program.id());
   g.Uniform1i(g.GetUniformLocation(program.id(), "tileSize"), n);
   g.Uniform2i(g.GetUniformLocation(program.id(), "tiles"), cols, rows);
+  g.Uniform1f(g.GetUniformLocation(program.id(), "inverseFar"), 0.5f);  // w = 1: depth 0.5
   g.Uniform2f(g.GetUniformLocation(program.id(), "atlasSize"), static_cast<float>(w),
               static_cast<float>(h));
   g.Enable(GL_DEPTH_TEST);

@@ -6,6 +6,16 @@
 
 namespace aof::bake {
 
+// Where a front face and a back face lie at the same distance from the eye, to within this
+// fraction of it (a double-sided sheet modelled as two coincident triangles of opposite
+// winding), the front face counts as the nearest surface: the sheet is a surface seen from
+// either side, not a way into closed geometry, so no method calls the voxel interior for it.
+// GL renders raise back faces' linear depth by it (shaders/cube_coverage.frag); the raycast
+// method takes a front face that close behind a back-face hit (RayScene::nearest).  2^-12:
+// llvmpipe's depth interpolation over the raster method's 1024-pixel atlas strays by up to
+// about 2^-13 of the depth on a sheet seen edge-on (RasterBake.CoincidentOppositeFaces...).
+inline constexpr double kCoincidentFaces = 1.0 / 4096.0;
+
 struct ConeSums {
   glm::dvec3 weightedDirection{0.0};  // sum over covered texels of solid angle * direction
   double covered = 0.0;               // covered solid angle (steradians), front and back faces

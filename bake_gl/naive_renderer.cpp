@@ -7,11 +7,11 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "bake_gl/coverage_program.h"
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
 #include "base/error.h"
 #include "gl/objects.h"
-#include "gl/program.h"
 
 namespace aof::bake {
 namespace {
@@ -21,10 +21,10 @@ class NaiveRenderer final : public ConeRenderer {
   NaiveRenderer(gl::Context& ctx, const TriangleMesh& object, int cube)
       : gl_(ctx.api()), n_(cube), table_(cube), bounds_(object.bounds()) {
     origin_ = bounds_.center();
-    program_ =
-        gl::buildProgram(ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
+    program_ = buildCoverageProgram(ctx, "cube_coverage.vert");
     uViewProjection_ = gl_.GetUniformLocation(program_.id(), "faceViewProjection");
     uEye_ = gl_.GetUniformLocation(program_.id(), "eye");
+    uInverseFar_ = gl_.GetUniformLocation(program_.id(), "inverseFar");
 
     // Positions relative to the bounds' centre keep float precision at any world scale.
     std::vector<glm::vec3> local(object.positions.size());
@@ -78,6 +78,7 @@ class NaiveRenderer final : public ConeRenderer {
                            static_cast<float>(range.nearPlane), static_cast<float>(range.farPlane));
       gl_.Uniform3f(uEye_, static_cast<float>(eye.x), static_cast<float>(eye.y),
                     static_cast<float>(eye.z));
+      gl_.Uniform1f(uInverseFar_, static_cast<float>(1.0 / range.farPlane));
       gl_.Viewport(0, 0, 6 * n_, n_);
       gl_.ClearColor(0, 0, 0, 0);
       gl_.ClearDepthf(1.0f);
@@ -120,7 +121,7 @@ class NaiveRenderer final : public ConeRenderer {
   Box bounds_;
   glm::dvec3 origin_;
   gl::Program program_;
-  GLint uViewProjection_ = -1, uEye_ = -1;
+  GLint uViewProjection_ = -1, uEye_ = -1, uInverseFar_ = -1;
   gl::VertexArray vao_;
   gl::Buffer vertices_, indices_;
   GLsizei indexCount_ = 0;

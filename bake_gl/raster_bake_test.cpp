@@ -47,6 +47,41 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
   }
 }
 
+// A double-sided sheet modelled as two coincident quads of opposite winding (as many kit
+// models build their walls) is a front face from either side for every method: none sees back
+// faces there, so none calls a voxel interior because of it (kCoincidentFaces, cone.h).  The
+// wall of a closed box doubled the same way, seen from inside, keeps the box's interior.
+TEST(RasterBake, CoincidentOppositeFacesCountAsFrontFacesForEveryMethod) {
+  auto ctx = gl::createContext(gl::Backend::Egl);
+  TriangleMesh sheet = shapes::quadY(0.0, 1.0);
+  TriangleMesh flipped = sheet;
+  for (size_t k = 0; k < flipped.indices.size(); k += 3)
+    std::swap(flipped.indices[k + 1], flipped.indices[k + 2]);
+  // Each winding first in one of the two meshes, so that neither draw order decides.
+  TriangleMesh frontFirst = sheet, backFirst = flipped;
+  frontFirst.append(flipped, glm::dmat4(1.0));
+  backFirst.append(sheet, glm::dmat4(1.0));
+  std::vector<glm::dvec3> eyes;
+  for (double y : {-0.5, -0.05, -1e-3, -1e-5, 1e-5, 1e-3, 0.05, 0.5})
+    for (double x : {-0.6, 0.0, 0.35}) eyes.push_back({x, y, 0.2 * x + 0.1});
+  for (const TriangleMesh* mesh : {&frontFirst, &backFirst}) {
+    std::unique_ptr<ConeRenderer> renderers[] = {
+        makeNaiveRenderer(*ctx, *mesh, 24), makeRasterRenderer(*ctx, *mesh, 24, 0.0),
+        makeRasterRenderer(*ctx, *mesh, 24, 0.0, nullptr,
+                           {.backFaces = false, .sampleless = false}),
+        makeRaycastRenderer(*mesh, 24)};
+    for (auto& r : renderers) {
+      std::vector<ConeSums> sums(eyes.size());
+      r->render(eyes, sums);
+      for (size_t i = 0; i < eyes.size(); ++i) {
+        EXPECT_GT(sums[i].covered, 1.0) << i;  // the sheet fills much of one hemisphere
+        EXPECT_EQ(sums[i].backFacing, 0.0)
+            << "renderer " << (&r - renderers) << " eye " << i << " sees back faces";
+      }
+    }
+  }
+}
+
 // Back faces of closed components are culled only for eyes outside all of them; the cone
 // sums (bit for bit, outside) and the interior test stay what the full draw gives.  The scene mixes
 // a closed box, a closed sphere placed through a mirror (its winding reversed by append), a ground

@@ -16,6 +16,7 @@
 #endif
 #include <glm/gtc/type_ptr.hpp>
 
+#include "bake_gl/coverage_program.h"
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
 #include "bake_gl/face_clip.h"
@@ -204,8 +205,7 @@ class RasterRenderer final : public ConeRenderer {
     buildLevels(welded.indices);
     outsideLevel_.assign(levels_.size(), int8_t{-1});
 
-    program_ =
-        gl::buildProgram(ctx, {.vertex = "cube_atlas.vert", .fragment = "cube_coverage.frag"});
+    program_ = buildCoverageProgram(ctx, "cube_atlas.vert");
     reduce_ = gl::buildProgram(ctx, {.compute = "cube_reduce.comp"});
     atlasW_ = 6 * n_;
     atlasH_ = kSlots * n_;
@@ -464,6 +464,7 @@ class RasterRenderer final : public ConeRenderer {
     const double kSqrt2 = std::sqrt(2.0);
     indices_.clear();
     vertices_.clear();
+    batchFar_ = 0.0f;
     for (size_t s = 0; s < centres.size(); ++s) {
       const glm::dvec3 eye = centres[s] - origin_;
       const glm::vec3 eyeF(eye);
@@ -478,6 +479,7 @@ class RasterRenderer final : public ConeRenderer {
       std::fill(outsideLevel_.begin(), outsideLevel_.end(), int8_t{-1});
       // The perspective projection of a 90-degree face, near = 1e-5 far (depth_range.h).
       const float farPlane = static_cast<float>(depthRangeFor(localBounds_, eye).farPlane);
+      batchFar_ = std::max(batchFar_, farPlane);
       const float nearPlane = farPlane * 1.0e-5f;
       const float depthA = (farPlane + nearPlane) / (nearPlane - farPlane);
       const float depthB = 2.0f * farPlane * nearPlane / (nearPlane - farPlane);
@@ -615,6 +617,7 @@ class RasterRenderer final : public ConeRenderer {
       gl_.Uniform1i(gl_.GetUniformLocation(program_.id(), "tileSize"), n_);
       gl_.Uniform2f(gl_.GetUniformLocation(program_.id(), "atlasSize"), static_cast<float>(atlasW_),
                     static_cast<float>(atlasH_));
+      gl_.Uniform1f(gl_.GetUniformLocation(program_.id(), "inverseFar"), 1.0f / batchFar_);
       gl_.BindVertexArray(vao_.id());
       gl_.BindBuffer(GL_ARRAY_BUFFER, vertexBuffer_.id());
       gl_.BufferData(GL_ARRAY_BUFFER,
@@ -692,6 +695,7 @@ class RasterRenderer final : public ConeRenderer {
   float halfTile_ = 0.0f;
   float sampleMargin_ = 1.0f / 64.0f;  // sampleMarginPixels for this GL
   uint32_t groupCounter_ = 0;
+  float batchFar_ = 0.0f;  // the culled batch's largest far plane, for its draw
   int atlasW_ = 0, atlasH_ = 0;
   gl::Program program_, reduce_;
   gl::Buffer vertexBuffer_, weightBuffer_, sumBuffer_, indexBuffer_;

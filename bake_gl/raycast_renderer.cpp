@@ -1,5 +1,6 @@
 #include "bake_gl/raycast_renderer.h"
 
+#include "bake_gl/cone.h"
 #include "bake_gl/cubemap.h"
 #include "bake_gl/depth_range.h"
 #include "raytrace/ray_scene.h"
@@ -27,9 +28,9 @@ class RaycastRenderer final : public ConeRenderer {
         for (int j = 0; j < n_; ++j)
           for (int i = 0; i < n_; ++i) {
             const glm::dvec3& d = table_.direction(f, i, j);
-            const raytrace::RayScene::Hit hit =
-                scene_.nearest(glm::vec3(eye), glm::vec3(d), static_cast<float>(range.nearPlane),
-                               static_cast<float>(range.farPlane * 1.8));
+            const raytrace::RayScene::Hit hit = scene_.nearest(
+                glm::vec3(eye), glm::vec3(d), static_cast<float>(range.nearPlane),
+                static_cast<float>(range.farPlane * 1.8), static_cast<float>(kCoincidentFaces));
             if (hit == raytrace::RayScene::Hit::None) continue;
             const double w = table_.solidAngle(i, j);
             s.weightedDirection += w * d;

@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include "base/decal.h"
 
 #include <cmath>
@@ -30,7 +32,8 @@ DecalImage sampleDecal(glm::ivec2 res) {
 }
 
 TEST(Decal, ExrRoundTripIsLossless) {
-  const auto dir = std::filesystem::temp_directory_path() / "aof_decal_test";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("aof_decal_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const DecalImage d = sampleDecal({12, 8});
   writeDecalExr(d, dir / "d.aodecal.exr");

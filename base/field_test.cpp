@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include "base/field.h"
 
 #include <filesystem>
@@ -24,7 +26,8 @@ FieldVolume sampleField() {
 }
 
 TEST(Field, ExrRoundTripIsLossless) {
-  const auto dir = std::filesystem::temp_directory_path() / "aof_field_test";
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("aof_field_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const FieldVolume f = sampleField();
   writeFieldExr(f, dir / "f.aofield.exr");

@@ -1,6 +1,8 @@
 // EXT_meshopt_compression and the required-extension policy, through Scene::loadFromMemory:
 // files built here with meshoptimizer's own encoders load as the same geometry as their plain
 // versions, and every broken rule is a clear error.
+#include <unistd.h>
+
 #include "base/gltf_meshopt.h"
 
 #include <algorithm>
@@ -182,7 +184,8 @@ TEST(MeshoptCompression, DecodesToTheSameGeometryAsThePlainFile) {
 TEST(MeshoptCompression, ReadsTheCompressedDataFromAnExternalBuffer) {
   const Sphere s;
   auto [d, bin] = s.compressedParts();
-  const auto dir = std::filesystem::temp_directory_path() / "aofield_meshopt_test";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("aofield_meshopt_test_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "ball data.bin", std::ios::binary)
       .write(reinterpret_cast<const char*>(bin.data()), static_cast<std::streamsize>(bin.size()));

@@ -12,9 +12,9 @@ void expectWorks(Backend b) {
   ASSERT_TRUE(ctx);
   EXPECT_EQ(ctx->backend(), b);
   EXPECT_NE(ctx->description().find("llvmpipe"), std::string::npos) << ctx->description();
-  // The shared shader source compiles on this backend.
-  Program p =
-      buildProgram(*ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"});
+  // The shared shader source compiles on this backend (the bake defines the tie bias).
+  Program p = buildProgram(*ctx, {.vertex = "cube_coverage.vert", .fragment = "cube_coverage.frag"},
+                           {"COINCIDENT_FACES 1.0e-5"});
   EXPECT_TRUE(p);
 }
 

@@ -1,5 +1,6 @@
 #include "raytrace/ray_scene.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -34,6 +35,18 @@ void check(RTCDevice device, const char* what) {
   if (e != RTC_ERROR_NONE) throw Error(std::string("Embree: ") + what + ": " + errorName(e));
 }
 
+// A context filter that keeps front faces only (hits whose normal faces the ray).
+void frontFacesOnly(const RTCFilterFunctionNArguments* args) {
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] == 0) continue;
+    const float facing =
+        RTCHitN_Ng_x(args->hit, args->N, i) * RTCRayN_dir_x(args->ray, args->N, i) +
+        RTCHitN_Ng_y(args->hit, args->N, i) * RTCRayN_dir_y(args->ray, args->N, i) +
+        RTCHitN_Ng_z(args->hit, args->N, i) * RTCRayN_dir_z(args->ray, args->N, i);
+    if (facing > 0.0f) args->valid[i] = 0;
+  }
+}
+
 struct GeometryRelease {
   void operator()(RTCGeometry g) const { rtcReleaseGeometry(g); }
 };
@@ -47,7 +60,8 @@ RayScene::RayScene(const TriangleMesh& mesh) {
   RTCDevice device = device_.get();
   scene_.reset(rtcNewScene(device));
   check(device, "cannot create a scene");
-  rtcSetSceneFlags(scene_.get(), RTC_SCENE_FLAG_ROBUST);
+  // Context filters run only for queries that set one (nearest's front-face tie).
+  rtcSetSceneFlags(scene_.get(), RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
   rtcSetSceneBuildQuality(scene_.get(), RTC_BUILD_QUALITY_HIGH);
 
   if (!mesh.empty()) {
@@ -97,30 +111,42 @@ bool RayScene::occluded(const glm::vec3& origin, const glm::vec3& direction, flo
 }
 
 RayScene::Hit RayScene::nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear,
-                                float tfar) const {
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = origin.x;
-  rh.ray.org_y = origin.y;
-  rh.ray.org_z = origin.z;
-  rh.ray.tnear = tnear;
-  rh.ray.dir_x = direction.x;
-  rh.ray.dir_y = direction.y;
-  rh.ray.dir_z = direction.z;
-  rh.ray.time = 0.0f;
-  rh.ray.tfar = tfar;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene_.get(), &context, &rh);
+                                float tfar, float frontTie) const {
+  auto cast = [&](float from, float to, RTCFilterFunctionN filter) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.filter = filter;
+    RTCRayHit rh;
+    rh.ray.org_x = origin.x;
+    rh.ray.org_y = origin.y;
+    rh.ray.org_z = origin.z;
+    rh.ray.tnear = from;
+    rh.ray.dir_x = direction.x;
+    rh.ray.dir_y = direction.y;
+    rh.ray.dir_z = direction.z;
+    rh.ray.time = 0.0f;
+    rh.ray.tfar = to;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene_.get(), &context, &rh);
+    return rh;
+  };
+  const RTCRayHit rh = cast(tnear, tfar, nullptr);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return Hit::None;
   // Embree's Ng = (v1 - v0) x (v2 - v0): the counter-clockwise (outward) normal.
   const float facing =
       rh.hit.Ng_x * direction.x + rh.hit.Ng_y * direction.y + rh.hit.Ng_z * direction.z;
-  return facing > 0.0f ? Hit::BackFace : Hit::FrontFace;
+  if (facing <= 0.0f) return Hit::FrontFace;
+  if (frontTie > 0.0f) {
+    const float t = rh.ray.tfar;  // the back face's distance
+    const RTCRayHit tie =
+        cast(std::max(tnear, t * (1.0f - frontTie)), t * (1.0f + frontTie), frontFacesOnly);
+    if (tie.hit.geomID != RTC_INVALID_GEOMETRY_ID) return Hit::FrontFace;
+  }
+  return Hit::BackFace;
 }
 
 }  // namespace aof::raytrace

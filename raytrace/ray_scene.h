@@ -22,8 +22,11 @@ class RayScene {
 
   enum class Hit { None, FrontFace, BackFace };
   // The nearest hit along the ray; a back face is one whose counter-clockwise normal points
-  // along the ray (glTF winding: the ray left the inside of closed geometry).
-  Hit nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar) const;
+  // along the ray (glTF winding: the ray left the inside of closed geometry).  Where the nearest
+  // is a back face at distance t and a front face lies within t * frontTie behind it (two
+  // coincident triangles of opposite winding: a double-sided sheet), the front face is taken.
+  Hit nearest(const glm::vec3& origin, const glm::vec3& direction, float tnear, float tfar,
+              float frontTie = 0.0f) const;
 
  private:
   struct DeviceRelease {

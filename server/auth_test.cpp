@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include "server/auth.h"
 
 #include <gtest/gtest.h>
@@ -20,7 +22,8 @@ TEST(Auth, BearerToken) {
 }
 
 TEST(Auth, TokenFile) {
-  const auto path = std::filesystem::temp_directory_path() / "aofield_auth_test_token";
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("aofield_auth_test_token_" + std::to_string(::getpid()));
   { std::ofstream(path) << "  abc123\n"; }
   EXPECT_EQ(readTokenFile(path), "abc123");
   { std::ofstream(path) << "\n \n"; }

@@ -3,6 +3,8 @@
 // finite and within [0, 1], agreement with a closed form, small changes for small
 // perturbations, or a clear aof::Error.  The bake-level cases are in
 // tests/cli/test_stability_cli.py.
+#include <unistd.h>
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -378,7 +380,8 @@ std::string withDataWindow(std::string bytes, const std::array<int32_t, 4>& wind
 
 // Expects GBuffer::read of these bytes to fail with a message holding `expect`.
 void expectGBufferRefused(const std::string& bytes, const std::string& expect) {
-  const auto path = std::filesystem::temp_directory_path() / "aof_stability_refused.exr";
+  const auto path = std::filesystem::temp_directory_path() /
+                    (std::string("aof_stability_refused_") + std::to_string(::getpid()) + ".exr");
   std::ofstream(path, std::ios::binary) << bytes;
   try {
     GBuffer::read(path);
@@ -469,7 +472,9 @@ TEST(StabilityReaders, ADataWindowFarFromTheOriginReadsTheSamePixels) {
     for (int i = 0; i < w * h; ++i) ao[i] = 0.05f * static_cast<float>(i);
     Imf::FrameBuffer fb;
     fb.insert("AO", floatSlice(ao.data(), w, window));
-    const auto path = std::filesystem::temp_directory_path() / "aof_stability_far_window.exr";
+    const auto path =
+        std::filesystem::temp_directory_path() /
+        (std::string("aof_stability_far_window_") + std::to_string(::getpid()) + ".exr");
     {
       Imf::OutputFile out(path.c_str(), header);
       out.setFrameBuffer(fb);
@@ -488,7 +493,8 @@ TEST(StabilityReaders, ABufferUriThatIsNoRegularFileIsAClearError) {
   // directory by seeking to its end and allocate 2^63 - 1 bytes. A directory, a FIFO (tinygltf
   // opened it to see whether it exists, which blocks) and a missing file are refused by name;
   // a regular file loads.
-  const auto dir = std::filesystem::temp_directory_path() / "aof_stability_buffer_uri";
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("aof_stability_buffer_uri_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir / "a_directory");
   ASSERT_EQ(mkfifo((dir / "a_fifo").c_str(), 0600), 0);
