@@ -237,7 +237,7 @@ Action addBakeCommand(CLI::App& app) {
       std::vector<bake::DecalPlan> decals = allDecals;
       nlohmann::json extra = nlohmann::json::object();
       if (shard) {
-        extra["shard"] = server::shardJson(*shard, all, allDecals);
+        extra["shard"] = server::shardJson(*shard, all, allDecals, o);
         plans = server::shareOf(all, *shard);
         if (!server::shardBakesDecals(*shard)) decals.clear();
       }

@@ -9,7 +9,7 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
                                    const std::vector<bake::ObjectPlan>& share, const Shard& shard,
                                    bake::BakeOptions options) {
   const std::vector<bake::DecalPlan> decals = bake::planDecals(scene, options);
-  const nlohmann::json shardInfo = shardJson(shard, all, decals);
+  const nlohmann::json shardInfo = shardJson(shard, all, decals, options);
   const bool withDecals = shardBakesDecals(shard) && !decals.empty();
   if (share.empty() && !withDecals) {
     StagedDirectory out(options.outDir);

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "base/error.h"
+#include "base/hash.h"
 
 namespace aof::server {
 
@@ -74,11 +75,19 @@ std::vector<bake::ObjectPlan> shareOf(const std::vector<bake::ObjectPlan>& plans
 }
 
 nlohmann::json shardJson(const Shard& s, const std::vector<bake::ObjectPlan>& all,
-                         const std::vector<bake::DecalPlan>& decals) {
+                         const std::vector<bake::DecalPlan>& decals,
+                         const bake::BakeOptions& options) {
   nlohmann::json names = nlohmann::json::array();
-  for (const bake::ObjectPlan& p : all) names.push_back(p.name);
-  for (const bake::DecalPlan& d : decals) names.push_back(d.name);
-  return {{"index", s.index}, {"count", s.count}, {"objects", names}};
+  Sha256 plan;
+  for (const bake::ObjectPlan& p : all) {
+    names.push_back(p.name);
+    plan.update(p.name + "\n" + bake::bakeKey(p, options) + "\n");
+  }
+  for (const bake::DecalPlan& d : decals) {
+    names.push_back(d.name);
+    plan.update(d.name + "\n" + bake::decalBakeKey(d, options) + "\n");
+  }
+  return {{"index", s.index}, {"count", s.count}, {"objects", names}, {"plan", plan.hex()}};
 }
 
 }  // namespace aof::server

@@ -28,9 +28,13 @@ std::vector<bake::ObjectPlan> shareOf(const std::vector<bake::ObjectPlan>& plans
                                       const Shard& shard);
 
 // Recorded as manifest.settings.shard: {"index", "count", "objects": every node of the whole
-// bake, in order (fields, then decals)}, which is what --merge checks a set of shards against.
+// bake, in order (fields, then decals), "plan": a SHA-256 over every object's bake key (its
+// geometry, resolution, box, cube and the bake's settings: bakeKey, decalBakeKey)}, which is
+// what --merge checks a set of shards against: shards baked with other --res, --cube,
+// --padding or decal options than their siblings have another plan.
 nlohmann::json shardJson(const Shard& shard, const std::vector<bake::ObjectPlan>& all,
-                         const std::vector<bake::DecalPlan>& decals = {});
+                         const std::vector<bake::DecalPlan>& decals,
+                         const bake::BakeOptions& options);
 
 // Decals are cheap next to fields (one height-field draw each): shard 1 bakes all of them.
 inline bool shardBakesDecals(const Shard& shard) {

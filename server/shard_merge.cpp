@@ -19,6 +19,7 @@ struct ShardDir {
   Manifest manifest;
   int index = 0, count = 0;
   std::vector<std::string> objects;
+  std::string plan;  // shardJson's "plan"
 };
 
 ShardDir readShard(const fs::path& dir) {
@@ -36,6 +37,7 @@ ShardDir readShard(const fs::path& dir) {
     s.index = sh.at("index").get<int>();
     s.count = sh.at("count").get<int>();
     s.objects = sh.at("objects").get<std::vector<std::string>>();
+    s.plan = sh.at("plan").get<std::string>();
   } catch (const std::exception&) {
     throw Error(dir.string() + ": not a shard's output (bake it with --shard K/N)");
   }
@@ -89,6 +91,10 @@ MergeSummary mergeShards(const std::vector<fs::path>& dirs, const fs::path& out)
         s.objects != first.objects)
       throw Error("conflicting shards: " + label(first) + " and " + label(s) +
                   " were baked with different settings");
+    if (s.plan != first.plan)
+      throw Error("conflicting shards: " + label(first) + " and " + label(s) +
+                  " were baked with different settings for their objects (--res, --cube, "
+                  "--padding or the decal options)");
     if (auto [it, fresh] = byIndex.emplace(s.index, &s); !fresh)
       throw Error("conflicting shards: " + it->second->dir.string() + " and " + s.dir.string() +
                   " are both shard " + std::to_string(s.index) + "/" + std::to_string(s.count));

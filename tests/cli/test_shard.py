@@ -123,6 +123,13 @@ class Shards(unittest.TestCase):
         gw.write(other_scene, changed)
         foreign = self.shard(3, 3, os.path.join(self.dir, "foreign"), other_scene)
         self.refuse(d1, d2, foreign, expect="different scenes")
+        # per-object settings: the same objects and global settings, other resolutions or cubes
+        for flags in (("--cube", 16), ("--cube", 8, "--res", "4,4,4"), ("--cube", 8, "--padding", 0.3)):
+            odd = os.path.join(self.dir, "odd")
+            shutil.rmtree(odd, ignore_errors=True)
+            r = run("bake", self.scene, "-o", odd, *flags, "--shard", "3/3", "--quiet")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.refuse(d1, d2, odd, expect="different settings for their objects")
         self.refuse(d1, d2, d3, self.whole, expect="not a shard")
         self.refuse(d1, d2, os.path.join(self.dir, "nowhere"), expect="not a directory")
         broken = os.path.join(self.dir, "broken")
