@@ -15,6 +15,12 @@
 namespace aof {
 namespace {
 
+// Absolute first: weakly_canonical leaves "x" relative but makes "./x" absolute.  Symbolic
+// links of existing paths resolve, so a link to a file is that file.
+std::filesystem::path resolvedPath(const std::filesystem::path& p) {
+  return std::filesystem::weakly_canonical(std::filesystem::absolute(p));
+}
+
 std::filesystem::path temporaryName(const std::filesystem::path& target) {
   std::random_device rd;
   const unsigned long tag =
@@ -97,17 +103,26 @@ const std::filesystem::path& OutputFiles::add(const std::filesystem::path& targe
                 "' does not exist");
   if (std::filesystem::is_directory(target))
     throw Error(flag + " '" + target.string() + "': is a directory");
-  // Absolute first: weakly_canonical leaves "x" relative but makes "./x" absolute.
-  const auto resolved = [](const std::filesystem::path& p) {
-    return std::filesystem::weakly_canonical(std::filesystem::absolute(p));
-  };
-  const std::filesystem::path same = resolved(target);
+  const std::filesystem::path same = resolvedPath(target);
   for (size_t i = 0; i < files_.size(); ++i)
-    if (resolved(files_[i]->target()) == same)
+    if (resolvedPath(files_[i]->target()) == same)
       throw Error(flag + " '" + target.string() + "': names the same file as " + flags_[i]);
+  for (const auto& [input, from] : inputs_)
+    if (input == same)
+      throw Error(flag + " '" + target.string() + "': names the same file as " + from +
+                  ", which this command reads");
   flags_.push_back(flag);
   files_.push_back(std::make_unique<AtomicFile>(target));
   return files_.back()->temporaryPath();
+}
+
+void OutputFiles::addInput(const std::filesystem::path& source, const std::string& flag) {
+  const std::filesystem::path same = resolvedPath(source);
+  for (size_t i = 0; i < files_.size(); ++i)
+    if (resolvedPath(files_[i]->target()) == same)
+      throw Error(flags_[i] + " '" + files_[i]->target().string() + "': names the same file as " +
+                  flag + ", which this command reads");
+  inputs_.emplace_back(same, flag);
 }
 
 void OutputFiles::write(const std::filesystem::path& temporary,

@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace aof {
@@ -45,6 +46,9 @@ class OutputFiles {
   // when the target's directory does not exist, the target is a directory or it is already an
   // output.
   const std::filesystem::path& add(const std::filesystem::path& target, const std::string& flag);
+  // Registers a file the command reads (`flag` names where it comes from): an output that
+  // names the same file, added before or after, is refused, since it would replace its input.
+  void addInput(const std::filesystem::path& source, const std::string& flag);
   // Fills the output whose temporary path add() returned: `fill` writes that path; an
   // aof::Error from it is rethrown naming the flag and the target first.
   void write(const std::filesystem::path& temporary,
@@ -54,6 +58,7 @@ class OutputFiles {
  private:
   std::vector<std::unique_ptr<AtomicFile>> files_;
   std::vector<std::string> flags_;
+  std::vector<std::pair<std::filesystem::path, std::string>> inputs_;  // resolved path, flag
 };
 
 // An output directory whose new files appear together: they are written into staging() (a

@@ -10,6 +10,7 @@
 #include "base/atomic_file.h"
 #include "base/error.h"
 #include "base/gbuffer.h"
+#include "base/manifest.h"
 #include "base/scene.h"
 #include "cmd/commands.h"
 #include "gl/context.h"
@@ -140,6 +141,18 @@ Action addApplyCommand(CLI::App& app) {
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
     // Every output is checked before the apply and appears with the others after it, or none.
     OutputFiles outputs;
+    outputs.addInput(a->scene, "the scene");
+    outputs.addInput(a->gbuffer, "--gbuffer");
+    // The bake's manifest and the files it lists (a broken manifest is reported by the load).
+    const std::filesystem::path manifest = std::filesystem::path(a->fields) / "manifest.json";
+    outputs.addInput(manifest, "--fields");
+    try {
+      for (const ManifestEntry& e : Manifest::read(manifest).entries)
+        for (const auto& [role, name] : e.files)
+          outputs.addInput(std::filesystem::path(a->fields) / name, "--fields");
+    } catch (const Error&) {
+      // Not readable here: loadFieldSet below reports why, before anything is written.
+    }
     const std::filesystem::path& aoPath = outputs.add(a->out, "--output");
     const std::filesystem::path* pngPath = a->png.empty() ? nullptr : &outputs.add(a->png, "--png");
     const std::filesystem::path* tracePath =

@@ -29,6 +29,7 @@ Action addGbufferCommand(CLI::App& app) {
     auto backend = gl::parseBackend(a->gl);
     if (!backend) throw Error("--gl '" + a->gl + "': expected auto, egl or osmesa");
     OutputFiles outputs;
+    outputs.addInput(a->scene, "the scene");
     const std::filesystem::path& gbufferPath = outputs.add(a->out, "--output");
     const Scene scene = Scene::load(a->scene);
     const Camera camera = resolveCamera(scene, a->camera, size.x, size.y);

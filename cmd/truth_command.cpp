@@ -71,6 +71,8 @@ Action addTruthCommand(CLI::App& app) {
     o.seed = args->seed;
     // Checked before the trace; written together after it.
     OutputFiles outputs;
+    outputs.addInput(args->scene, "the scene");
+    outputs.addInput(args->gbuffer, "--gbuffer");
     const std::filesystem::path& aoPath = outputs.add(args->out, "--output");
     const std::filesystem::path* pngPath =
         args->png.empty() ? nullptr : &outputs.add(args->png, "--png");

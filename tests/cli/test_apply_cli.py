@@ -245,6 +245,28 @@ class ApplyCli(unittest.TestCase):
             self.assertLess(d["mae"], 0.003, engine)
             self.assertLess(d["max"], 3 / 255, engine)
 
+    def test_outputs_never_replace_inputs(self):
+        g, fields = self.gbuffer(), self.fields()
+        field_file = [n for n in os.listdir(fields) if n.endswith(".aofield.exr")][0]
+        with open(g, "rb") as f:
+            g_bytes = f.read()
+        common = ("apply", self.scene(), "--gbuffer", g, "--fields", fields)
+        for extra, flag in ((("-o", g), "--output"), (("-o", self.path("a.exr"), "--png", g), "--png"),
+                            (("-o", os.path.join(fields, field_file)), "--output"),
+                            (("-o", os.path.join(fields, "manifest.json")), "--output"),
+                            (("-o", self.scene()), "--output")):
+            self.refuse(*common, *extra, expect=flag)
+        self.refuse("truth", self.scene(), "--gbuffer", g, "-o", g, expect="--gbuffer, which this command reads")
+        self.refuse("truth", self.scene(), "--gbuffer", g, "-o", self.path("t.exr"), "--png", g, expect="--png")
+        self.refuse("gbuffer", self.scene(), "--camera", "eye=0,4,6;target=0,0.5,0;up=0,1,0;fov=50", "-o",
+                    self.scene(), expect="the scene, which this command reads")
+        # through another spelling of the same path
+        self.refuse(*common, "-o", os.path.join(self.d, ".", os.path.basename(g)), expect="--gbuffer")
+        with open(g, "rb") as f:
+            self.assertEqual(f.read(), g_bytes)
+        self.assertFalse(os.path.exists(self.path("a.exr")))
+        ok(self, "apply", self.scene(), "--gbuffer", g, "--fields", fields, "-o", self.path("after.exr"))
+
     def test_compare_refuses_other_sizes(self):
         a, b = self.path("a.exr"), self.path("b.exr")
         ok(self, "apply", self.scene(), "--gbuffer", self.gbuffer("160x90"), "--fields", self.fields(), "-o", a)
