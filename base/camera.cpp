@@ -100,9 +100,18 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
     const glm::dvec3 forward = *target - *eye;
     if (glm::length(forward) <= 0.0)
       throw Error("--camera '" + spec + "': eye and target coincide");
-    if (glm::length(glm::cross(glm::normalize(forward), glm::normalize(*up))) < 1e-9)
+    if (!std::isfinite(glm::length(forward)))
+      throw Error("--camera '" + spec +
+                  "': eye and target are too far apart (their distance "
+                  "overflows)");
+    if (!(glm::length(*up) > 0.0)) throw Error("--camera '" + spec + "': up is the zero vector");
+    if (!(glm::length(glm::cross(glm::normalize(forward), glm::normalize(*up))) >= 1e-9))
       throw Error("--camera '" + spec + "': up is parallel to the view direction");
     cam.cameraToWorld = glm::inverse(glm::lookAt(*eye, *target, *up));
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(cam.cameraToWorld[c][r]))
+          throw Error("--camera '" + spec + "': eye, target and up give no finite camera");
     cam.yfov = *fov * std::numbers::pi / 180.0;
     return cam;
   }

@@ -130,6 +130,10 @@ class ApplyCli(unittest.TestCase):
         self.refuse("gbuffer", self.scene(), "--camera", "7", "-o", out, expect="out of range", output=out)
         self.refuse("gbuffer", self.scene(), "--camera", "eye=0,1,2;target=0,1,2;fov=40", "-o", out, expect="coincide",
                     output=out)
+        for spec, expect in (("eye=2,2,2;target=0,0,0;up=0,0,0;fov=50", "up is the zero vector"),
+                             ("eye=0,3,0;target=0,0,0;up=0,1,0;fov=50", "parallel"),
+                             ("eye=1e300,0,0;target=-1e300,0,0;up=0,1,0;fov=50", "too far apart")):
+            self.refuse("gbuffer", self.scene(), "--camera", spec, "-o", out, expect=expect, output=out)
 
     def test_gbuffer_without_header(self):
         out = self.path("ao.exr")
