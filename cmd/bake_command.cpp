@@ -268,11 +268,11 @@ Action addBakeCommand(CLI::App& app) {
     }
     if (shard) report["shard"] = args->shard;
     if (summary.entries.empty() && !shard) {
-      if (!args->quiet)
-        std::fprintf(stderr,
-                     "aofield bake: %s: no node carries extras.aofield or extras.aodecal and no "
-                     "--object was given; nothing baked\n",
-                     args->scene.c_str());
+      const std::string nothing = args->scene +
+                                  ": no node carries extras.aofield or extras.aodecal and no "
+                                  "--object was given; nothing baked";
+      if (!args->quiet) std::fprintf(stderr, "aofield bake: %s\n", nothing.c_str());
+      report["warnings"].push_back(nothing);
       if (args->json) std::cout << report.dump(2) << "\n";
       return 0;
     }
