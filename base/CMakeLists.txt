@@ -13,7 +13,7 @@ target_compile_definitions(aofield_base PUBLIC AOFIELD_VERSION="${PROJECT_VERSIO
 target_link_libraries(aofield_base PUBLIC glm::glm nlohmann_json::nlohmann_json OpenEXR::OpenEXR
                       PRIVATE OpenSSL::Crypto draco::draco meshoptimizer::meshoptimizer PkgConfig::STB squish::squish Threads::Threads)
 
-add_executable(base_tests decal_test.cpp field_test.cpp gltf_draco_test.cpp gltf_meshopt_test.cpp occlusion_test.cpp
+add_executable(base_tests atomic_file_test.cpp decal_test.cpp field_test.cpp gltf_draco_test.cpp gltf_meshopt_test.cpp occlusion_test.cpp
                scene_instancing_test.cpp scene_posing_test.cpp scene_test.cpp)
 target_link_libraries(base_tests PRIVATE aofield_base draco::draco meshoptimizer::meshoptimizer GTest::gtest_main)
 target_compile_definitions(base_tests PRIVATE AOFIELD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

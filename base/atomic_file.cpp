@@ -179,9 +179,13 @@ void StagedDirectory::commit(const std::string& last) {
     const std::filesystem::path target = dir_ / name;
     std::error_code ec;
     const auto status = std::filesystem::symlink_status(target, ec);
-    if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
-        !std::filesystem::is_symlink(status))
+    if (e.is_directory()) {
+      if (std::filesystem::exists(status) && !std::filesystem::is_directory(status))
+        throw Error(target.string() + ": is in the way of an output directory (not a directory)");
+    } else if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
+               !std::filesystem::is_symlink(status)) {
       throw Error(target.string() + ": is in the way of an output file (not a regular file)");
+    }
     if (name == last)
       hasLast = true;
     else
@@ -190,10 +194,25 @@ void StagedDirectory::commit(const std::string& last) {
   std::sort(names.begin(), names.end());
   if (hasLast) names.push_back(last);
   for (const auto& name : names) {
-    syncPath(staging_ / name, false);
-    if (::rename((staging_ / name).c_str(), (dir_ / name).c_str()) != 0)
-      throw Error((dir_ / name).string() + ": cannot move into place (" + std::strerror(errno) +
-                  ")");
+    const std::filesystem::path from = staging_ / name, to = dir_ / name;
+    const bool directory = std::filesystem::is_directory(from);
+    syncPath(from, directory);
+    // A directory replaces one of the same name whole: the old one is moved aside first
+    // (rename cannot replace a non-empty directory) and removed once the new one is in place.
+    std::filesystem::path old;
+    std::error_code ec;
+    if (directory && std::filesystem::is_directory(std::filesystem::symlink_status(to, ec))) {
+      old = temporaryName(to);
+      if (::rename(to.c_str(), old.c_str()) != 0)
+        throw Error(to.string() + ": cannot move the old directory aside (" + std::strerror(errno) +
+                    ")");
+    }
+    if (::rename(from.c_str(), to.c_str()) != 0) {
+      const int e = errno;
+      if (!old.empty()) ::rename(old.c_str(), to.c_str());  // the old one back
+      throw Error(to.string() + ": cannot move into place (" + std::strerror(e) + ")");
+    }
+    if (!old.empty()) std::filesystem::remove_all(old, ec);
     committed_ = true;  // something of the output is in place: the directory stays
   }
   committed_ = true;

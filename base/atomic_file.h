@@ -63,7 +63,8 @@ class OutputFiles {
 
 // An output directory whose new files appear together: they are written into staging() (a
 // hidden directory inside it), and commit() checks that nothing is in their way, then renames
-// each into the directory, the file named `last` (the manifest) after all the others.
+// each into the directory, the file named `last` (the manifest) after all the others.  A
+// directory written into staging() replaces the directory of that name whole.
 // Destroyed without commit(), it removes the staging directory and the directories it made:
 // the file system is as it was.
 class StagedDirectory {

@@ -445,7 +445,13 @@ class Sweep {
 }  // namespace
 
 void writeReport(const Scene& scene, const ReportOptions& options) {
-  Sweep(scene, options).run();
+  // Everything is written into a staging directory inside the report's and moved into place
+  // at the end, report.md last: a failed report leaves the directory as it was.
+  StagedDirectory staged(options.outDir);
+  ReportOptions o = options;
+  o.outDir = staged.staging();
+  Sweep(scene, o).run();
+  staged.commit("report.md");
 }
 
 }  // namespace aof::report

@@ -342,6 +342,30 @@ class ApplyCli(unittest.TestCase):
         self.assertTrue(raycast and all(float(r["bake_s"]) > 0 and float(r["voxels"]) > 0 for r in raycast))
         with open(os.path.join(out, "report.md")) as f:
             self.assertIn("## Bake method and shortcuts", f.read())
+        before = sorted(os.listdir(out))
+        self.assertFalse([n for n in before if n.startswith(".")], before)  # no staging left
+        # A second report replaces the first whole (its fields/ directory included); one that
+        # fails leaves the directory as it was: here results.csv cannot be replaced.
+        ok(self, "report", self.scene(), "-o", out, "--quick", "--size", "120x68", "--rays", "32")
+        self.assertEqual(sorted(os.listdir(out)), before)
+        os.remove(os.path.join(out, "results.csv"))
+        os.mkdir(os.path.join(out, "results.csv"))
+        md = os.path.getmtime(os.path.join(out, "report.md"))
+        r = run("report", self.scene(), "-o", out, "--quick", "--size", "120x68", "--rays", "32")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("results.csv", r.stderr)
+        self.assertEqual(sorted(os.listdir(out)), before)
+        self.assertEqual(os.path.getmtime(os.path.join(out, "report.md")), md)
+        # A report that fails inside its sweep (a field it cannot bake) removes what it made.
+        pos, idx = gw.uv_sphere()
+        broken = self.path("broken.gltf")
+        gw.write(broken, gw.document([{"name": "Ball", "pos": pos, "idx": idx,
+                                       "extras": {"aofield": {"res": [300, 8, 8]}}}]))
+        fresh = self.path("fresh/report")
+        r = run("report", broken, "-o", fresh, "--quick", "--size", "120x68", "--rays", "32")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("out of range", r.stderr)
+        self.assertFalse(os.path.exists(self.path("fresh")))
 
 
 if __name__ == "__main__":
