@@ -101,7 +101,8 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
   if (!(p.height > 0.0) || !std::isfinite(p.height))
     throw Error(where + ": height " + describe(p.height) + " must be a positive number");
   // Layer heights below float precision at the object's scale would be placed by rounding.
-  if (p.height < 1e-4 * extent)
+  // (The slack: the extent comes from float positions, 1.6f a hair above 1.6.)
+  if (p.height < 1e-4 * extent * (1.0 - 1e-6))
     throw Error(where + ": height " + describe(p.height) + " is too small for the object's size " +
                 describe(extent) + " (at least 1e-4 of it)");
   const double touch = 0.1 * p.height;  // how far above the plane the object's lowest point may be
@@ -142,10 +143,14 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
     lowest = std::min(lowest, dist);
     highest = std::max(highest, dist);
   }
-  if (!(highest > 0.0) && highest >= -touch && lowest >= -touch)
+  // Rising less than 1e-6 of its size above the plane is lying in it: float positions and
+  // renders cannot tell such a sheet from the plane (the height field put the plane's layer
+  // under it, fully occluded, where a G-buffer shows the plane through it).
+  const double flat = 1e-6 * extent;
+  if (!(highest > flat) && highest >= -touch && lowest >= -touch)
     throw Error(where +
-                ": the object lies flat in its plane (nothing of it rises above the "
-                "plane to occlude)");
+                ": the object lies flat in its plane (nothing of it rises more than 1e-6 of "
+                "its size above the plane to occlude)");
   if (!(highest > 0.0))
     throw Error(
         where +

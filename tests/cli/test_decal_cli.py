@@ -183,6 +183,9 @@ class DecalCli(unittest.TestCase):
         # below 1e-4 of the object's size (1.2 here) float precision would place the layers
         self.refused(decal_scene({"res": [64, 64], "plane": "auto", "height": 1e-5}), "too small for the object's size")
         self.bake(self.scene(decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 2e-4})), self.path("thin"))
+        # exactly 1e-4 of the size (1.2, from float positions) is allowed
+        self.bake(self.scene(decal_scene({"res": [16, 16], "plane": [0, 1, 0, 0], "height": 1.2e-4}), "exact.gltf"),
+                  self.path("exact"))
 
     def test_res_out_of_range(self):
         self.refused(decal_scene({"res": [2, 64], "plane": "auto", "height": 0.3}), "out of range")
@@ -200,6 +203,13 @@ class DecalCli(unittest.TestCase):
         self.refused(decal_scene({"res": [64, 64], "plane": [0, -1e300, 0, 0], "height": 0.3}), "lies behind")
         pos, idx = slab(h=0.0)  # a sheet of zero thickness in its plane
         self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx,
+                                   "extras": {"aodecal": {"plane": [0, 1, 0, 0], "height": 0.3}}}]), "lies flat")
+        # thinner than a millionth of its size, by its geometry or its node's scale, it lies flat too
+        pos, idx = slab(h=1e-12)
+        self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx,
+                                   "extras": {"aodecal": {"plane": "auto", "height": 0.3}}}]), "lies flat")
+        pos, idx = slab()
+        self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx, "node": {"scale": [1, 1e-12, 1]},
                                    "extras": {"aodecal": {"plane": [0, 1, 0, 0], "height": 0.3}}}]), "lies flat")
         self.refused(decal_scene({"res": [64, 64], "plane": [0, -1, 0, -0.5], "height": 0.3}), "lies behind its plane")
         # a solid object just behind its plane (top 0.02 under it) is behind it, not flat in it
