@@ -217,13 +217,14 @@ Action addApplyCommand(CLI::App& app) {
     }
     outputs.commit();
     if (spuEngine) {
+      // With --bench, stdout holds the one `apply ms` line (the contract's), so that scripts
+      // read it alone; the frame's summary goes to stderr then.
       const spu::SpuFrameStats& st = spuEngine->stats();
-      std::printf(
-          "spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA wait "
-          "%.1f%%, "
-          "host apply %.1f ms\n",
-          st.frameMs, st.spus, st.clockHz / 1e9, 100 * st.utilisation, 100 * st.dmaWaitShare,
-          applyMs);
+      std::fprintf(a->bench > 0 ? stderr : stdout,
+                   "spu: frame %.3f ms simulated on %u SPUs at %.1f GHz, utilisation %.1f%%, DMA "
+                   "wait %.1f%%, host apply %.1f ms\n",
+                   st.frameMs, st.spus, st.clockHz / 1e9, 100 * st.utilisation,
+                   100 * st.dmaWaitShare, applyMs);
     }
     return 0;
   };

@@ -61,8 +61,9 @@ class SpuCli(unittest.TestCase):
                                                                                                "stats.json"))
                 r = self.ok(*self.apply(out, "--spus", spus, "--tile", tile, "--ls-kib", 256, "--trace", trace,
                                         "--stats", stats, "--bench", 2))
-                self.assertRegex(r.stdout, r"apply ms: median [0-9.]+ min [0-9.]+ max [0-9.]+")
-                self.assertRegex(r.stdout, r"spu: frame [0-9.]+ ms simulated on %d SPUs" % spus)
+                # with --bench, stdout is the one bench line; the frame summary is on stderr
+                self.assertRegex(r.stdout, r"^apply ms: median [0-9.]+ min [0-9.]+ max [0-9.]+\n$")
+                self.assertRegex(r.stderr, r"spu: frame [0-9.]+ ms simulated on %d SPUs" % spus)
                 self.assertLessEqual(self.max_difference(out, self.reference), 1 / 255)
 
                 with open(trace) as f:
