@@ -375,18 +375,20 @@ BakeSummary bakeScene(const Scene& scene, const BakeOptions& options,
   manifest.settings = bakeSettingsJson(options);
   manifest.settings["gl_context"] = summary.glDescription;
   manifest.settings.update(extraSettings);
-  for (const BakedObject& b : baked) {
-    manifest.entries.push_back(writeBakedObject(scene, b, options, out.staging()));
-    summary.voxels += b.result.field.voxelCount();
-  }
-  for (size_t i = 0; i < decals.size(); ++i) {
-    manifest.entries.push_back(
-        writeBakedDecal(scene, decals[i], bakedDecals[i], options, out.staging()));
-    summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
-    for (std::string& w : decalWarnings(decals[i], bakedDecals[i]))
-      summary.warnings.push_back(std::move(w));
-  }
-  manifest.write(out.staging() / "manifest.json");
+  out.fill([&] {
+    for (const BakedObject& b : baked) {
+      manifest.entries.push_back(writeBakedObject(scene, b, options, out.staging()));
+      summary.voxels += b.result.field.voxelCount();
+    }
+    for (size_t i = 0; i < decals.size(); ++i) {
+      manifest.entries.push_back(
+          writeBakedDecal(scene, decals[i], bakedDecals[i], options, out.staging()));
+      summary.decalTexels += static_cast<size_t>(decals[i].res.x) * decals[i].res.y;
+      for (std::string& w : decalWarnings(decals[i], bakedDecals[i]))
+        summary.warnings.push_back(std::move(w));
+    }
+    manifest.write(out.staging() / "manifest.json");
+  });
   out.commit("manifest.json");
   summary.entries = manifest.entries;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -171,6 +171,19 @@ StagedDirectory::~StagedDirectory() {
     std::filesystem::remove(p, ec);  // only while empty, innermost first
 }
 
+void StagedDirectory::fill(const std::function<void()>& write) const {
+  try {
+    write();
+  } catch (const Error& e) {
+    std::string message = e.what();
+    const std::string from = staging_.string(), to = dir_.string();
+    for (size_t at = message.find(from); at != std::string::npos;
+         at = message.find(from, at + to.size()))
+      message.replace(at, from.size(), to);
+    throw Error(message);
+  }
+}
+
 void StagedDirectory::commit(const std::string& last) {
   std::vector<std::filesystem::path> names;
   bool hasLast = false;

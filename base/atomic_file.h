@@ -76,6 +76,10 @@ class StagedDirectory {
   StagedDirectory& operator=(const StagedDirectory&) = delete;
 
   const std::filesystem::path& staging() const { return staging_; }
+  // Runs `write`, which fills staging(); an aof::Error from it is rethrown with the staging
+  // directory's path in its message replaced by the output directory's, so that the message
+  // names the file as the user will know it.
+  void fill(const std::function<void()>& write) const;
   void commit(const std::string& last = "manifest.json");  // throws aof::Error
 
  private:

@@ -77,6 +77,18 @@ TEST(StagedDirectory, WhatIsInTheWayLeavesEverythingAsItWas) {
   EXPECT_EQ(read(out / "plain"), "file");
 }
 
+TEST(StagedDirectory, AFailedWriteNamesTheFileAsTheUserWillKnowIt) {
+  TempDir t;
+  StagedDirectory s(t.path / "out");
+  try {
+    s.fill([&] { throw Error((s.staging() / "Box.aofield.exr").string() + ": write failed"); });
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              (t.path / "out" / "Box.aofield.exr").string() + ": write failed");
+  }
+}
+
 TEST(StagedDirectory, AbandonedRemovesTheDirectoriesItMade) {
   TempDir t;
   {

@@ -57,8 +57,6 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
     localGl = pool.description();
     bakedDecals = bake::bakeDecals(pool, decals, o);
   }
-  for (const auto& [name, bytes] : remote.files)
-    writeFileAtomically(out.staging() / name, std::string_view(bytes));
   Manifest manifest;
   manifest.toolVersion = toolVersion();
   manifest.inputFile = scene.displayName();
@@ -67,10 +65,14 @@ bake::BakeSummary writeRemoteBake(const Scene& scene, server::RemoteBake remote,
   manifest.settings["gl_context"] = remote.glDescription;
   manifest.settings.update(extraSettings);
   manifest.entries = remote.entries;
-  for (size_t i = 0; i < decals.size(); ++i)
-    manifest.entries.push_back(
-        bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, out.staging()));
-  manifest.write(out.staging() / "manifest.json");
+  out.fill([&] {
+    for (const auto& [name, bytes] : remote.files)
+      writeFileAtomically(out.staging() / name, std::string_view(bytes));
+    for (size_t i = 0; i < decals.size(); ++i)
+      manifest.entries.push_back(
+          bake::writeBakedDecal(scene, decals[i], bakedDecals[i], o, out.staging()));
+    manifest.write(out.staging() / "manifest.json");
+  });
   out.commit("manifest.json");
   bake::BakeSummary summary;
   summary.entries = manifest.entries;

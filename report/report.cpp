@@ -450,7 +450,7 @@ void writeReport(const Scene& scene, const ReportOptions& options) {
   StagedDirectory staged(options.outDir);
   ReportOptions o = options;
   o.outDir = staged.staging();
-  Sweep(scene, o).run();
+  staged.fill([&] { Sweep(scene, o).run(); });
   staged.commit("report.md");
 }
 

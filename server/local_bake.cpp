@@ -20,7 +20,7 @@ bake::BakeSummary bakeShareLocally(const Scene& scene, const std::vector<bake::O
     m.settings = bake::bakeSettingsJson(options);
     m.settings["gl_context"] = "";
     m.settings["shard"] = shardInfo;
-    m.write(out.staging() / "manifest.json");
+    out.fill([&] { m.write(out.staging() / "manifest.json"); });
     out.commit("manifest.json");
     return {};
   }

@@ -156,9 +156,11 @@ MergeSummary mergeShards(const std::vector<fs::path>& dirs, const fs::path& out)
   }
 
   StagedDirectory staged(out);
-  for (const auto& [name, bytes] : files)
-    writeFileAtomically(staged.staging() / name, std::string_view(bytes));
-  merged.write(staged.staging() / "manifest.json");
+  staged.fill([&] {
+    for (const auto& [name, bytes] : files)
+      writeFileAtomically(staged.staging() / name, std::string_view(bytes));
+    merged.write(staged.staging() / "manifest.json");
+  });
   staged.commit("manifest.json");
   return {shards.size(), merged.entries.size(), files.size()};
 }
