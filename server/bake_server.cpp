@@ -159,6 +159,12 @@ BakeServer::BakeServer(const ServeOptions& o) {
   });
   p.http.set_read_timeout(15, 0);
   p.http.set_write_timeout(30, 0);
+  // One request per connection.  httplib (0.11) keeps a connection open whatever
+  // Connection header the answer carries, so after a refusal whose body was not read whole
+  // the rest of that body would be parsed as the next request, a byte at a time, holding the
+  // thread; closing after every answer is what the refusals need, and costs a loopback
+  // client a connect per request.
+  p.http.set_keep_alive_max_count(1);
   installRoutes(p.http, p.api);
   int port = o.listen.port;
   if (port == 0) {

@@ -209,15 +209,21 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
                      const httplib::ContentReader& reader) { postBake(ctx, req, res, reader); });
 
   server.Get("/v1/bakes", guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
+               for (const auto& [key, value] : req.params)
+                 if (key != "limit")
+                   throw RequestError(
+                       400, "unknown query parameter '" + key + "' (GET /v1/bakes takes limit)");
                size_t limit = 100;
                if (req.has_param("limit")) {
-                 try {
-                   limit = std::stoul(req.get_param_value("limit"));
-                 } catch (const std::exception&) {
-                   throw RequestError(400, "'limit' must be a positive integer");
-                 }
+                 const std::string text = req.get_param_value("limit");
+                 const bool digits = !text.empty() && text.size() <= 9 &&
+                                     text.find_first_not_of("0123456789") == std::string::npos;
+                 limit = digits ? std::stoul(text) : 0;
+                 if (limit < 1)
+                   throw RequestError(400,
+                                      "'limit' must be a positive integer, not '" + text + "'");
                }
-               sendJson(res, 200, ctx.scheduler.list(std::clamp<size_t>(limit, 1, 10000)));
+               sendJson(res, 200, ctx.scheduler.list(std::min<size_t>(limit, 10000)));
              }));
 
   server.Get(kJobRoute, guarded([&ctx](const httplib::Request& req, httplib::Response& res) {

@@ -41,8 +41,12 @@ LoadedScene planned(LoadScene loadScene, const std::string& where,
     throw RequestError(400, e.what());
   }
   if (loaded.plans.empty())
-    throw RequestError(
-        400, where + ": nothing to bake: no node carries extras.aofield and no objects were named");
+    throw RequestError(400, where + (options.objects.empty()
+                                         ? ": nothing to bake: no node carries extras.aofield and "
+                                           "no objects were named"
+                                         : ": nothing to bake: the objects named are decals "
+                                           "(extras.aodecal), and the server bakes fields only "
+                                           "(bake decals locally)"));
   return loaded;
 }
 

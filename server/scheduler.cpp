@@ -278,7 +278,7 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
     jobs_[id] = std::move(live);
     pin.committed = true;
     if (pin.s) metrics_.uploadBytes += uploadBytes.size();  // accepted uploads only
-    if (!l.job.cached) schedule(l, loaded.plans, options);
+    if (!l.job.cached) schedule(l, loaded.plans, options, records);
     out.finished = l.job.cached;
     out.job = describeLocked(l);
     if (l.job.cached) retire(l, records);  // last: it may forget the job
@@ -287,8 +287,18 @@ Scheduler::Submitted Scheduler::submit(const BakeRequest& request, JobInput inpu
   return out;
 }
 
+void Scheduler::startRunning(Live& live, std::vector<json>& records) {
+  if (live.job.state != JobState::Queued) return;
+  live.job.state = JobState::Running;
+  live.job.times.queued = secondsSince(live.accepted);
+  live.started = Clock::now();
+  ++live.job.runs;
+  ++live.job.version;
+  records.push_back(live.job.journalRecord());
+}
+
 void Scheduler::schedule(Live& live, const std::vector<bake::ObjectPlan>& plans,
-                         const bake::BakeOptions& options) {
+                         const bake::BakeOptions& options, std::vector<json>& records) {
   const std::string& id = live.job.id;
   for (JobObject& o : live.job.objects) {
     if (o.field) continue;
@@ -303,6 +313,7 @@ void Scheduler::schedule(Live& live, const std::vector<bake::ObjectPlan>& plans,
     if (auto it = tasks_.find(o.key); it != tasks_.end()) {
       if (it->second->jobs.insert(id).second) ++metrics_.bakesShared;
       o.source = ObjectSource::Shared;
+      if (it->second->running) startRunning(live, records);
       continue;
     }
     auto task = std::make_shared<Task>();
@@ -432,7 +443,7 @@ void Scheduler::resume(const std::string& id) {
       live.scene = loaded.scene;
       live.accepted = Clock::now();
       try {
-        schedule(live, loaded.plans, options);  // the compacted journal already says queued
+        schedule(live, loaded.plans, options, records);  // the compacted journal says queued
         complete(live, records);
       } catch (const Error& e) {
         fail(live, std::string("cannot be baked again: ") + e.what(), records);
@@ -455,16 +466,7 @@ void Scheduler::workerLoop(int index) {
       ready_.pop_front();
       task->running = true;
       ++busy_;
-      for (const std::string& id : task->jobs) {
-        Live& live = *jobs_.at(id);
-        if (live.job.state != JobState::Queued) continue;
-        live.job.state = JobState::Running;
-        live.job.times.queued = secondsSince(live.accepted);
-        live.started = Clock::now();
-        ++live.job.runs;
-        ++live.job.version;
-        records.push_back(live.job.journalRecord());
-      }
+      for (const std::string& id : task->jobs) startRunning(*jobs_.at(id), records);
     }
     append(records);
     records.clear();
@@ -683,7 +685,11 @@ Scheduler::File Scheduler::file(const std::string& id, const std::string& name) 
           key = o.key;
           cachedName = cached;
         }
-    if (key.empty()) throw RequestError(404, "job " + id + " has no file '" + name + "'");
+    if (key.empty()) {
+      std::string shown;  // a name from the URL may hold any byte, NUL included
+      for (unsigned char c : name) shown += (c < 0x20 || c == 0x7f) ? '?' : static_cast<char>(c);
+      throw RequestError(404, "job " + id + " has no file '" + shown + "'");
+    }
   }
   std::string problem;
   std::optional<FieldCache::VerifiedFile> verified = cache_.openVerified(key, cachedName, &problem);
@@ -743,7 +749,7 @@ void Scheduler::requeueAfterCorruption(const std::string& id, const std::string&
     } else {
       live.scene = loaded.scene;
       try {
-        schedule(live, loaded.plans, options);
+        schedule(live, loaded.plans, options, records);
         records.push_back(live.job.journalRecord());
       } catch (const Error& e) {
         fail(live,

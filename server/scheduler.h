@@ -90,9 +90,12 @@ class Scheduler {
   void finishTask(const std::shared_ptr<Task>& task, bool baked,
                   const std::optional<CachedField>& field, const std::string& error, bool cancelled,
                   double writeSeconds, std::vector<nlohmann::json>& records);
-  // Attaches the job's unresolved objects to bakes (joining or queueing); under mutex_.
+  // Attaches the job's unresolved objects to bakes (joining or queueing); under mutex_.  A
+  // job that joins a bake already under way is running from then on.
   void schedule(Live& live, const std::vector<bake::ObjectPlan>& plans,
-                const bake::BakeOptions& options);
+                const bake::BakeOptions& options, std::vector<nlohmann::json>& records);
+  // A queued job whose first bake starts: running, its queued time fixed; under mutex_.
+  void startRunning(Live& live, std::vector<nlohmann::json>& records);
   void detach(Live& live);                                          // under mutex_
   void complete(Live& live, std::vector<nlohmann::json>& records);  // under mutex_: done or not yet
   void fail(Live& live, const std::string& error,

@@ -478,6 +478,61 @@ class Access(ServerTest):
         self.assertIn("JSON request is at most", body["error"])
         self.assertEqual(srv.call("GET", "/v1/health")[0], 200)
 
+    def test_every_connection_closes_after_its_answer(self):
+        """A refusal (here a 400 from the submission's parse, and a 401) closes the connection:
+        what a client sends after it is never read as another request."""
+        token_file = os.path.join(self.dir, "token")
+        with open(token_file, "w") as f:
+            f.write("correct-horse-battery\n")
+        srv = self.server(extra=["--token-file", token_file])
+        auth = "Authorization: Bearer correct-horse-battery\r\n"
+        for head, body in (("POST /v1/bakes HTTP/1.1\r\nHost: x\r\n" + auth +
+                            "Content-Type: application/json\r\nContent-Length: 12\r\n\r\n", b'{"scene": 5}'),
+                           ("POST /v1/bakes HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                            "Content-Length: 100\r\n\r\n", b"{" * 100 + b"GET /v1/health HTTP/1.1\r\n\r\n")):
+            s = socket.create_connection(("127.0.0.1", srv.port), timeout=20)
+            try:
+                s.sendall(head.encode() + body)
+                start, data = time.time(), b""
+                while True:  # to the end: the server closes the connection
+                    chunk = s.recv(65536)
+                    if not chunk:
+                        break
+                    data += chunk
+                    if b"\r\n\r\n" in data and b"HTTP/1.1 200" in data:
+                        break
+            except ConnectionResetError:
+                pass
+            finally:
+                s.close()
+            self.assertRegex(data.split(b"\r\n", 1)[0].decode(), r" (400|401) ", data)
+            self.assertIn(b"Connection: close", data)
+            self.assertLess(time.time() - start, 10)
+        # a listing takes only a positive limit
+        headers = {"Authorization": "Bearer correct-horse-battery"}
+        for query in ("limit=0", "limit=-1", "limit=abc", "limit=", "foo=1", "limit=99999999999999"):
+            status, body = srv.call("GET", "/v1/bakes?" + query, headers=headers)
+            self.assertEqual(status, 400, (query, body))
+        self.assertEqual(srv.call("GET", "/v1/bakes?limit=20000", headers=headers)[0], 200)
+
+    def test_a_job_that_joins_a_running_bake_is_running(self):
+        root = os.path.join(self.dir, "root")
+        self.scene(two_objects(res=(20, 20, 20), box_res=(4, 4, 4)), "slow.gltf", root)
+        srv = self.server(root=root)
+        request = {"scene": "slow.gltf", "method": "naive", "cube": 16}
+        status, first = srv.call("POST", "/v1/bakes", request)
+        self.assertEqual(status, 202, first)
+        srv.wait(first["id"], states=("running", "done"))
+        status, second = srv.call("POST", "/v1/bakes", request)
+        if status == 200:
+            self.skipTest("the first bake finished before the second job was submitted")
+        self.assertEqual(second["state"], "running", second)
+        self.assertIn("shared", [o["source"] for o in second["objects"]])
+        done = srv.wait(second["id"])
+        self.assertEqual(done["state"], "done")
+        self.assertEqual(done["runs"], 1)
+        self.assertLess(done["timings"]["queued"], 5)
+
     def test_a_large_upload_refused_mid_body_is_reported_not_a_sigpipe(self):
         # Over 16 MiB, the refusal closes the connection while the client still writes: the
         # client must report the 401 (found in review: it died of the pending SIGPIPE, rc -13).
