@@ -160,7 +160,7 @@ int peak(const Args& a) {
   g.UseProgram(program.id());
   g.Uniform1i(g.GetUniformLocation(program.id(), "tileSize"), n);
   g.Uniform2i(g.GetUniformLocation(program.id(), "tiles"), cols, rows);
-  g.Uniform1f(g.GetUniformLocation(program.id(), "inverseFar"), 0.5f);  // w = 1: depth 0.5
+  g.Uniform1f(g.GetUniformLocation(program.id(), "inverseFar"), 1.0f / 3.0f);  // w <= 2.9
   g.Uniform2f(g.GetUniformLocation(program.id(), "atlasSize"), static_cast<float>(w),
               static_cast<float>(h));
   g.Enable(GL_DEPTH_TEST);
