@@ -151,7 +151,7 @@ DecalPlan planDecal(const Scene& scene, int node, const DecalOverrides& override
     throw Error(where +
                 ": the object lies flat in its plane (nothing of it rises more than 1e-6 of "
                 "its size above the plane to occlude)");
-  if (!(highest > 0.0))
+  if (!(highest > flat))
     throw Error(
         where +
         ": the object lies behind its plane (the plane's normal must point towards the object)");

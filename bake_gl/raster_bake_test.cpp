@@ -49,8 +49,7 @@ TEST(RasterBake, MatchesNaiveWithoutLod) {
 
 // A double-sided sheet modelled as two coincident quads of opposite winding (as many kit
 // models build their walls) is a front face from either side for every method: none sees back
-// faces there, so none calls a voxel interior because of it (kCoincidentFaces, cone.h).  The
-// wall of a closed box doubled the same way, seen from inside, keeps the box's interior.
+// faces there, so none calls a voxel interior because of it (kCoincidentFaces, cone.h).
 TEST(RasterBake, CoincidentOppositeFacesCountAsFrontFacesForEveryMethod) {
   auto ctx = gl::createContext(gl::Backend::Egl);
   TriangleMesh sheet = shapes::quadY(0.0, 1.0);

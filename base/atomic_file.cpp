@@ -172,33 +172,69 @@ StagedDirectory::~StagedDirectory() {
 }
 
 void StagedDirectory::fill(const std::function<void()>& write) const {
-  try {
-    write();
-  } catch (const Error& e) {
-    std::string message = e.what();
+  const auto renamed = [&](const char* what) {
+    std::string message = what;
     const std::string from = staging_.string(), to = dir_.string();
     for (size_t at = message.find(from); at != std::string::npos;
          at = message.find(from, at + to.size()))
       message.replace(at, from.size(), to);
-    throw Error(message);
+    return Error(message);
+  };
+  try {
+    write();
+  } catch (const Error& e) {
+    throw renamed(e.what());
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw renamed(e.what());
   }
 }
 
-void StagedDirectory::commit(const std::string& last) {
-  std::vector<std::filesystem::path> names;
-  bool hasLast = false;
-  for (const auto& e : std::filesystem::directory_iterator(staging_)) {
-    const std::filesystem::path name = e.path().filename();
-    const std::filesystem::path target = dir_ / name;
+namespace {
+
+// Whether every entry under `from` can move to its place under `to`: a directory onto nothing
+// or onto a directory (merged into it), a file onto nothing, a file or a link.  Throws naming
+// the first that cannot.
+void checkMove(const std::filesystem::path& from, const std::filesystem::path& to) {
+  for (const auto& e : std::filesystem::directory_iterator(from)) {
+    const std::filesystem::path target = to / e.path().filename();
     std::error_code ec;
     const auto status = std::filesystem::symlink_status(target, ec);
     if (e.is_directory()) {
-      if (std::filesystem::exists(status) && !std::filesystem::is_directory(status))
+      if (std::filesystem::is_directory(status))
+        checkMove(e.path(), target);
+      else if (std::filesystem::exists(status))
         throw Error(target.string() + ": is in the way of an output directory (not a directory)");
     } else if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status) &&
                !std::filesystem::is_symlink(status)) {
       throw Error(target.string() + ": is in the way of an output file (not a regular file)");
     }
+  }
+}
+
+// Moves `from` to `to` (checked by checkMove): by rename, or, a directory onto one that exists,
+// entry by entry into it, so that nothing of what is there is removed but what is replaced.
+void moveInto(const std::filesystem::path& from, const std::filesystem::path& to) {
+  std::error_code ec;
+  const bool directory = std::filesystem::is_directory(std::filesystem::symlink_status(from, ec));
+  if (directory && std::filesystem::is_directory(std::filesystem::symlink_status(to, ec))) {
+    for (const auto& e : std::filesystem::directory_iterator(from))
+      moveInto(e.path(), to / e.path().filename());
+    syncPath(to, true);
+    return;
+  }
+  syncPath(from, directory);
+  if (::rename(from.c_str(), to.c_str()) != 0)
+    throw Error(to.string() + ": cannot move into place (" + std::strerror(errno) + ")");
+}
+
+}  // namespace
+
+void StagedDirectory::commit(const std::string& last) {
+  checkMove(staging_, dir_);
+  std::vector<std::filesystem::path> names;
+  bool hasLast = false;
+  for (const auto& e : std::filesystem::directory_iterator(staging_)) {
+    const std::filesystem::path name = e.path().filename();
     if (name == last)
       hasLast = true;
     else
@@ -207,25 +243,7 @@ void StagedDirectory::commit(const std::string& last) {
   std::sort(names.begin(), names.end());
   if (hasLast) names.push_back(last);
   for (const auto& name : names) {
-    const std::filesystem::path from = staging_ / name, to = dir_ / name;
-    const bool directory = std::filesystem::is_directory(from);
-    syncPath(from, directory);
-    // A directory replaces one of the same name whole: the old one is moved aside first
-    // (rename cannot replace a non-empty directory) and removed once the new one is in place.
-    std::filesystem::path old;
-    std::error_code ec;
-    if (directory && std::filesystem::is_directory(std::filesystem::symlink_status(to, ec))) {
-      old = temporaryName(to);
-      if (::rename(to.c_str(), old.c_str()) != 0)
-        throw Error(to.string() + ": cannot move the old directory aside (" + std::strerror(errno) +
-                    ")");
-    }
-    if (::rename(from.c_str(), to.c_str()) != 0) {
-      const int e = errno;
-      if (!old.empty()) ::rename(old.c_str(), to.c_str());  // the old one back
-      throw Error(to.string() + ": cannot move into place (" + std::strerror(e) + ")");
-    }
-    if (!old.empty()) std::filesystem::remove_all(old, ec);
+    moveInto(staging_ / name, dir_ / name);
     committed_ = true;  // something of the output is in place: the directory stays
   }
   committed_ = true;

@@ -64,7 +64,8 @@ class OutputFiles {
 // An output directory whose new files appear together: they are written into staging() (a
 // hidden directory inside it), and commit() checks that nothing is in their way, then renames
 // each into the directory, the file named `last` (the manifest) after all the others.  A
-// directory written into staging() replaces the directory of that name whole.
+// directory written into staging() is merged into one of that name: its files replace those of
+// their names, and nothing else there is removed.
 // Destroyed without commit(), it removes the staging directory and the directories it made:
 // the file system is as it was.
 class StagedDirectory {

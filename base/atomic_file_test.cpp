@@ -32,7 +32,7 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-TEST(StagedDirectory, ADirectoryReplacesTheOldOneWholeAndFilesReplaceFiles) {
+TEST(StagedDirectory, ADirectoryMergesIntoTheOldOneAndFilesReplaceFiles) {
   TempDir t;
   const fs::path out = t.path / "report";
   put(out / "report.md", "old");
@@ -47,11 +47,18 @@ TEST(StagedDirectory, ADirectoryReplacesTheOldOneWholeAndFilesReplaceFiles) {
   }
   EXPECT_EQ(read(out / "report.md"), "new");
   EXPECT_TRUE(fs::exists(out / "fields" / "a" / "manifest.json"));
-  EXPECT_FALSE(fs::exists(out / "fields" / "stale.aofield"));
+  EXPECT_EQ(read(out / "fields" / "stale.aofield"), "stale");  // not ours to remove
   EXPECT_EQ(read(out / "kept.txt"), "not ours");
   size_t entries = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(out)) ++entries;
-  EXPECT_EQ(entries, 3u);  // report.md, fields, kept.txt: no staging or old directory left
+  EXPECT_EQ(entries, 3u);  // report.md, fields, kept.txt: no staging directory left
+  // A second commit merges again, replacing the file it names.
+  {
+    StagedDirectory s(out);
+    put(s.staging() / "fields" / "a" / "manifest.json", "{\"v\": 2}");
+    s.commit();
+  }
+  EXPECT_EQ(read(out / "fields" / "a" / "manifest.json"), "{\"v\": 2}");
 }
 
 TEST(StagedDirectory, WhatIsInTheWayLeavesEverythingAsItWas) {

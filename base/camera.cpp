@@ -129,6 +129,11 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
   if (def.node < 0)
     throw Error(scene.displayName() + ": camera " + spec + " is not placed by any scene node");
   cam.cameraToWorld = orthonormalised(scene.nodes()[def.node].world);
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(cam.cameraToWorld[c][r]))
+        throw Error(scene.displayName() + ": camera " + spec +
+                    ": its node's transform gives no view direction (a zero scale?)");
   cam.yfov = def.yfov;
   return cam;
 }

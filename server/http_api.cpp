@@ -211,17 +211,19 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
   server.Get("/v1/bakes", guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                for (const auto& [key, value] : req.params)
                  if (key != "limit")
-                   throw RequestError(
-                       400, "unknown query parameter '" + key + "' (GET /v1/bakes takes limit)");
+                   throw RequestError(400, "unknown query parameter '" + printable(key) +
+                                               "' (GET /v1/bakes takes limit)");
                size_t limit = 100;
                if (req.has_param("limit")) {
+                 // Digits only; more than 10000 (however many digits) lists 10000.
                  const std::string text = req.get_param_value("limit");
-                 const bool digits = !text.empty() && text.size() <= 9 &&
-                                     text.find_first_not_of("0123456789") == std::string::npos;
-                 limit = digits ? std::stoul(text) : 0;
-                 if (limit < 1)
-                   throw RequestError(400,
-                                      "'limit' must be a positive integer, not '" + text + "'");
+                 const size_t first = text.find_first_not_of('0');
+                 const bool digits =
+                     !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+                 if (!digits || first == std::string::npos)
+                   throw RequestError(
+                       400, "'limit' must be a positive integer, not '" + printable(text) + "'");
+                 limit = text.size() - first > 5 ? 10000 : std::stoul(text.substr(first));
                }
                sendJson(res, 200, ctx.scheduler.list(std::min<size_t>(limit, 10000)));
              }));

@@ -685,11 +685,8 @@ Scheduler::File Scheduler::file(const std::string& id, const std::string& name) 
           key = o.key;
           cachedName = cached;
         }
-    if (key.empty()) {
-      std::string shown;  // a name from the URL may hold any byte, NUL included
-      for (unsigned char c : name) shown += (c < 0x20 || c == 0x7f) ? '?' : static_cast<char>(c);
-      throw RequestError(404, "job " + id + " has no file '" + shown + "'");
-    }
+    if (key.empty())
+      throw RequestError(404, "job " + id + " has no file '" + printable(name) + "'");
   }
   std::string problem;
   std::optional<FieldCache::VerifiedFile> verified = cache_.openVerified(key, cachedName, &problem);

@@ -37,9 +37,15 @@ ShardDir readShard(const fs::path& dir) {
     s.index = sh.at("index").get<int>();
     s.count = sh.at("count").get<int>();
     s.objects = sh.at("objects").get<std::vector<std::string>>();
-    s.plan = sh.at("plan").get<std::string>();
   } catch (const std::exception&) {
     throw Error(dir.string() + ": not a shard's output (bake it with --shard K/N)");
+  }
+  try {
+    s.plan = sh.at("plan").get<std::string>();
+  } catch (const std::exception&) {
+    throw Error(dir.string() +
+                ": its manifest records no plan of the whole bake (baked by an older aofield?); "
+                "bake every shard with this version");
   }
   if (s.count < 1 || s.index < 1 || s.index > s.count)
     throw Error(dir.string() + ": its shard number is out of range");

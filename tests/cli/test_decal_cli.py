@@ -211,6 +211,10 @@ class DecalCli(unittest.TestCase):
         pos, idx = slab()
         self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx, "node": {"scale": [1, 1e-12, 1]},
                                    "extras": {"aodecal": {"plane": [0, 1, 0, 0], "height": 0.3}}}]), "lies flat")
+        # sunk into the plane with its top a hair above it: behind, not rising above it
+        pos, idx = slab(h=0.5 + 1e-9, y0=-0.5)
+        self.refused(gw.document([{"name": "Mat", "pos": pos, "idx": idx,
+                                   "extras": {"aodecal": {"plane": [0, 1, 0, 0], "height": 0.3}}}]), "lies behind")
         self.refused(decal_scene({"res": [64, 64], "plane": [0, -1, 0, -0.5], "height": 0.3}), "lies behind its plane")
         # a solid object just behind its plane (top 0.02 under it) is behind it, not flat in it
         self.refused(decal_scene({"res": [64, 64], "plane": [0, 1, 0, 0.5], "height": 0.5}, y0=-0.6),

@@ -507,17 +507,22 @@ class Access(ServerTest):
                 s.close()
             self.assertRegex(data.split(b"\r\n", 1)[0].decode(), r" (400|401) ", data)
             self.assertIn(b"Connection: close", data)
+            self.assertNotIn(b"HTTP/1.1 200", data)  # the request behind it was never read
             self.assertLess(time.time() - start, 10)
         # a listing takes only a positive limit
         headers = {"Authorization": "Bearer correct-horse-battery"}
-        for query in ("limit=0", "limit=-1", "limit=abc", "limit=", "foo=1", "limit=99999999999999"):
+        for query in ("limit=0", "limit=-1", "limit=abc", "limit=", "foo=1", "limit=%00x"):
             status, body = srv.call("GET", "/v1/bakes?" + query, headers=headers)
             self.assertEqual(status, 400, (query, body))
-        self.assertEqual(srv.call("GET", "/v1/bakes?limit=20000", headers=headers)[0], 200)
+            self.assertTrue(body["error"].endswith(("'", "limit)")), body)  # whole, whatever it quotes
+        for query in ("limit=20000", "limit=99999999999999999999"):
+            self.assertEqual(srv.call("GET", "/v1/bakes?" + query, headers=headers)[0], 200, query)
 
     def test_a_job_that_joins_a_running_bake_is_running(self):
         root = os.path.join(self.dir, "root")
-        self.scene(two_objects(res=(20, 20, 20), box_res=(4, 4, 4)), "slow.gltf", root)
+        # one object: with two, a submission between the first object's store and its task's
+        # end would find it cached and join the second's queued task, rightly queued
+        self.scene(gw.sphere_scene(res=(20, 20, 20)), "slow.gltf", root)
         srv = self.server(root=root)
         request = {"scene": "slow.gltf", "method": "naive", "cube": 16}
         status, first = srv.call("POST", "/v1/bakes", request)
