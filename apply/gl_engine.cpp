@@ -4,7 +4,6 @@
 // infinity).  The fragment shader repeats the reference steps; blending multiplies 1 - o
 // into a float AO target.
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -22,13 +21,6 @@ namespace {
 constexpr int kMaskWidth = 4096;
 constexpr GLenum kCompressedRgbaDxt5 = 0x83F3;  // GL_COMPRESSED_RGBA_S3TC_DXT5_EXT
 
-// A GLSL float literal that reads back as exactly x (a float), with its decimal point.
-std::string glslFloat(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9e", static_cast<float>(x));
-  return b;
-}
-
 struct FieldResources {  // a field's or decal's texture and self mask
   gl::Texture volume, mask;
 };
@@ -42,7 +34,7 @@ class GlEngine final : public Engine {
       programs_[fmt] =
           gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_field.frag"},
                            {std::string("FIELD_FLOAT ") + (fmt ? "1" : "0"),
-                            "SHORTEST_AXIS " + glslFloat(kShortestAxis)});
+                            "SHORTEST_AXIS " + gl::glslFloat(kShortestAxis)});
       decalPrograms_[fmt] =
           gl::buildProgram(ctx, {.vertex = "apply_field.vert", .fragment = "apply_decal.frag"},
                            {std::string("DECAL_FLOAT ") + (fmt ? "1" : "0")});

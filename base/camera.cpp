@@ -108,10 +108,8 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
     if (!(glm::length(glm::cross(glm::normalize(forward), glm::normalize(*up))) >= 1e-9))
       throw Error("--camera '" + spec + "': up is parallel to the view direction");
     cam.cameraToWorld = glm::inverse(glm::lookAt(*eye, *target, *up));
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r)
-        if (!std::isfinite(cam.cameraToWorld[c][r]))
-          throw Error("--camera '" + spec + "': eye, target and up give no finite camera");
+    if (!isFinite(cam.cameraToWorld))
+      throw Error("--camera '" + spec + "': eye, target and up give no finite camera");
     cam.yfov = *fov * std::numbers::pi / 180.0;
     return cam;
   }
@@ -129,11 +127,9 @@ Camera resolveCamera(const Scene& scene, const std::string& spec, int width, int
   if (def.node < 0)
     throw Error(scene.displayName() + ": camera " + spec + " is not placed by any scene node");
   cam.cameraToWorld = orthonormalised(scene.nodes()[def.node].world);
-  for (int c = 0; c < 4; ++c)
-    for (int r = 0; r < 4; ++r)
-      if (!std::isfinite(cam.cameraToWorld[c][r]))
-        throw Error(scene.displayName() + ": camera " + spec +
-                    ": its node's transform gives no view direction (a zero scale?)");
+  if (!isFinite(cam.cameraToWorld))
+    throw Error(scene.displayName() + ": camera " + spec +
+                ": its node's transform gives no view direction (a zero scale?)");
   cam.yfov = def.yfov;
   return cam;
 }

@@ -196,17 +196,10 @@ class Loader {
   std::string file_;
 };
 
-bool finite(const glm::dmat4& m) {
-  for (int c = 0; c < 4; ++c)
-    for (int r = 0; r < 4; ++r)
-      if (!std::isfinite(m[c][r])) return false;
-  return true;
-}
-
 glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::string& label) {
   if (n.matrix.size() == 16) {
     glm::dmat4 m = glm::make_mat4(n.matrix.data());  // glTF stores column-major, as glm
-    if (!finite(m)) L.fail(label + " has a non-finite matrix");
+    if (!isFinite(m)) L.fail(label + " has a non-finite matrix");
     return m;
   }
   if (!n.matrix.empty())
@@ -230,7 +223,7 @@ glm::dmat4 localTransform(const tinygltf::Node& n, const Loader& L, const std::s
     s = glm::scale(glm::dmat4(1.0), glm::dvec3(n.scale[0], n.scale[1], n.scale[2]));
   }
   glm::dmat4 m = t * r * s;
-  if (!finite(m)) L.fail(label + " has a non-finite transform");
+  if (!isFinite(m)) L.fail(label + " has a non-finite transform");
   return m;
 }
 
@@ -298,7 +291,7 @@ std::optional<std::vector<glm::dmat4>> instanceTransforms(const tinygltf::Node& 
     }
     if (!scale.empty())
       m = glm::scale(m, glm::dvec3(scale[3 * i], scale[3 * i + 1], scale[3 * i + 2]));
-    if (!finite(m))
+    if (!isFinite(m))
       L.fail(where + ": instance " + std::to_string(i) + " has a non-finite transform");
   }
   return out;
@@ -1009,6 +1002,13 @@ void Scene::appendNodeMesh(TriangleMesh& out, int node, const glm::dmat4& transf
   }
   for (const glm::dmat4& instance : *n.instances)
     out.append(meshes_[n.mesh].geometry, transform * instance);
+}
+
+bool isFinite(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r)
+      if (!std::isfinite(m[c][r])) return false;
+  return true;
 }
 
 bool isInvertible(const glm::dmat4& m) {

@@ -54,6 +54,8 @@ struct Node {
 // True when the linear part of `m` can be inverted, as placing a field or decal by it needs:
 // no zero scale and no axes that (nearly) coincide, |det| > 1e-9 |c0| |c1| |c2|.
 bool isInvertible(const glm::dmat4& m);
+// True when every entry of `m` is finite.
+bool isFinite(const glm::dmat4& m);
 
 struct SkinInfluence {
   uint32_t joint;  // into its skin's joints

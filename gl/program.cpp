@@ -1,5 +1,7 @@
 #include "gl/program.h"
 
+#include <cstdio>
+
 #include "base/error.h"
 #include "gl/embedded_files.h"
 
@@ -97,6 +99,12 @@ Program buildProgram(const Context& ctx, const ShaderStages& stages,
                 ") does not link: " + log);
   }
   return program;
+}
+
+std::string glslFloat(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9e", static_cast<float>(x));
+  return b;
 }
 
 }  // namespace aof::gl

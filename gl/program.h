@@ -21,4 +21,8 @@ struct ShaderStages {
 Program buildProgram(const Context& ctx, const ShaderStages& stages,
                      const std::vector<std::string>& defines = {});
 
+// A GLSL float literal (with its exponent) that reads back as exactly float(x): for a define
+// that carries a C++ constant into a shader.
+std::string glslFloat(double x);
+
 }  // namespace aof::gl

@@ -211,8 +211,8 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
   server.Get("/v1/bakes", guarded([&ctx](const httplib::Request& req, httplib::Response& res) {
                for (const auto& [key, value] : req.params)
                  if (key != "limit")
-                   throw RequestError(400, "unknown query parameter '" + printable(key) +
-                                               "' (GET /v1/bakes takes limit)");
+                   throw RequestError(
+                       400, "unknown query parameter '" + key + "' (GET /v1/bakes takes limit)");
                size_t limit = 100;
                if (req.has_param("limit")) {
                  // Digits only; more than 10000 (however many digits) lists 10000.
@@ -221,8 +221,8 @@ void installRoutes(httplib::Server& server, ApiContext& ctx) {
                  const bool digits =
                      !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
                  if (!digits || first == std::string::npos)
-                   throw RequestError(
-                       400, "'limit' must be a positive integer, not '" + printable(text) + "'");
+                   throw RequestError(400,
+                                      "'limit' must be a positive integer, not '" + text + "'");
                  limit = text.size() - first > 5 ? 10000 : std::stoul(text.substr(first));
                }
                sendJson(res, 200, ctx.scheduler.list(std::min<size_t>(limit, 10000)));

@@ -685,8 +685,7 @@ Scheduler::File Scheduler::file(const std::string& id, const std::string& name) 
           key = o.key;
           cachedName = cached;
         }
-    if (key.empty())
-      throw RequestError(404, "job " + id + " has no file '" + printable(name) + "'");
+    if (key.empty()) throw RequestError(404, "job " + id + " has no file '" + name + "'");
   }
   std::string problem;
   std::optional<FieldCache::VerifiedFile> verified = cache_.openVerified(key, cachedName, &problem);
